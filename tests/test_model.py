@@ -82,8 +82,9 @@ def ideal_robot(**kw):
 
 def test_robot_on_non_default_geometry_follows_the_closed_form():
     geometry = Geometry(wheel_radius=0.05, wheel_separation=0.4)
-    robot = Burger("gazebo", geometry=geometry, wheel_rule="none", traction_limit=None,
-                   pose=(1.0, 2.0, 0.5))
+    robot = Burger(
+        "gazebo", geometry=geometry, wheel_rule="none", traction_limit=None, pose=(1.0, 2.0, 0.5)
+    )
     robot.command(0.3, 0.6)
     robot.advance_to(NS_PER_S // 10)  # the command takes effect at the first update
     start_t = robot._history.t[1]  # first update applied it
@@ -211,7 +212,7 @@ def test_burger_reset_zeroes_the_odometry():
     robot.advance_to(robot.time_ns + 1)  # odometry is published at the next update
     robot.advance_to(robot._next_update_ns - 1)
     before = robot.pose
-    for k in range(10):
+    for _ in range(10):
         robot.command(0.2, 0.0)
         robot.advance_to(robot.time_ns + 100_000_000)
     odom = robot.odometry

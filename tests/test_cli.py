@@ -1,0 +1,122 @@
+"""The command line: mission and grade, JSON fields, and clean failures on bad input."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from turtlesim2d.cli import main
+
+REQUIRED = {"vertices_reached", "vertices", "score", "timed_out"}
+
+
+def run_cli(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_mission_json_has_the_stable_fields(capsys, tmp_path):
+    csv = tmp_path / "trajectory.csv"
+    png = tmp_path / "plot.png"
+    code, out, _ = run_cli(capsys, "mission", "--json", "-o", str(csv), "--plot", str(png))
+    assert code == 0
+    data = json.loads(out)
+    assert REQUIRED <= set(data) and "mission_time" in data
+    assert data["vertices_reached"] == 4 and data["score"] == 60 and data["timed_out"] is False
+    for vertex in data["vertices"]:
+        assert {"target", "reached", "min_distance", "time"} <= set(vertex)
+        assert vertex["reached"] and vertex["min_distance"] < 0.1 and vertex["time"] > 0
+    assert [v["target"] for v in data["vertices"]] == [[4, 0], [4, 4], [0, 4], [0, 0]]
+    # the seed's format: x,y per row, %f, comma
+    first = csv.read_text().splitlines()[0]
+    assert first == "0.000000,0.000000"
+    assert png.stat().st_size > 20_000
+
+
+def test_mission_then_grade_agree(capsys, tmp_path):
+    csv = tmp_path / "t.csv"
+    code, out, _ = run_cli(capsys, "mission", "--profile", "burger", "--json", "-o", str(csv))
+    mission = json.loads(out)
+    code, out, _ = run_cli(capsys, "grade", str(csv), "--json")
+    graded = json.loads(out)
+    assert code == 0 and graded["vertices_reached"] == mission["vertices_reached"] == 4
+    # the CSV holds x, y to 6 decimals: the distances agree to a micrometre or so
+    for a, b in zip(mission["vertices"], graded["vertices"], strict=True):
+        assert a["min_distance"] == pytest.approx(b["min_distance"], abs=2e-6)
+
+
+def test_mission_text_output(capsys):
+    code, out, _ = run_cli(capsys, "mission", "--kp", "3", "--kd", "1")
+    assert code == 0
+    assert "4/4 vertices" in out and "60.0/60" in out
+
+
+def test_unstable_gains_report_the_timeout(capsys):
+    code, out, _ = run_cli(capsys, "mission", "--kp", "25", "--kd", "0", "--json")
+    data = json.loads(out)
+    assert code == 0 and data["timed_out"] is True and data["mission_time"] == pytest.approx(240)
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["mission", "--kp", "nan"], "not a finite number"),
+        (["mission", "--kd", "abc"], "not a number"),
+        (["mission", "--dt", "0"], "dt must be a positive"),
+        (["mission", "--profile", "gazeb"], "invalid choice"),
+        (["mission", "--waypoints", "4,0 4"], "not a pair"),
+        (["mission", "--plot", "x.jpeg"], "must end in .png"),
+        (["grade", "does-not-exist.csv"], "does-not-exist.csv"),
+    ],
+)
+def test_bad_input_exits_2_without_traceback(capsys, argv, message):
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse's own errors
+        code = exc.code
+    _, err = capsys.readouterr()
+    assert code == 2
+    assert message in err
+    assert "Traceback" not in err
+
+
+def test_grade_names_the_bad_line(capsys, tmp_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("0.0,0.0\n1.0,nan\n")
+    code, _, err = run_cli(capsys, "grade", str(bad))
+    assert code == 2 and "line 2" in err
+
+
+def test_grade_of_an_empty_file(capsys, tmp_path):
+    empty = tmp_path / "empty.csv"
+    empty.write_text("")
+    code, _, err = run_cli(capsys, "grade", str(empty))
+    assert code == 2 and "empty" in err
+
+
+def test_module_and_console_entry_points(tmp_path):
+    out = subprocess.run(
+        [sys.executable, "-m", "turtlesim2d", "mission", "--json"],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=tmp_path,
+    )
+    assert json.loads(out.stdout)["vertices_reached"] == 4
+    bad = subprocess.run(
+        [sys.executable, "-m", "turtlesim2d", "mission", "--kp", "inf"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr
+
+
+def test_custom_waypoints(capsys):
+    code, out, _ = run_cli(capsys, "mission", "--waypoints", "2,0 2,2", "--json")
+    data = json.loads(out)
+    assert code == 0 and data["vertices_reached"] == 2
+    assert np.allclose([v["target"] for v in data["vertices"]], [[2, 0], [2, 2]])

@@ -1,0 +1,262 @@
+"""The ``turtlesim2d`` command line.
+
+``turtlesim2d mission``
+    Fly the square (or any waypoints) on the simulated Burger, print the autograder's
+    verdict, and write the trajectory and its plot.
+``turtlesim2d grade FILE``
+    Grade a ``trajectory.csv`` with the seed's rubric.
+
+Every subcommand takes ``--json`` for one JSON object on stdout. Bad input prints one line
+naming the problem and exits with status 2, without a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from turtlesim2d.errors import InputError
+from turtlesim2d.model import PROFILES
+
+__all__ = ["build_parser", "main"]
+
+EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130
+
+
+def _number(text: str) -> float:
+    """Parse a finite float for argparse, with a message that names the problem."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+def _waypoints(text: str) -> tuple[tuple[float, float], ...]:
+    """Parse ``"4,0 4,4 0,4 0,0"`` (or ``;``-separated) into waypoints."""
+    pairs = [p for p in text.replace(";", " ").split() if p]
+    if not pairs:
+        raise argparse.ArgumentTypeError("the waypoint list is empty: give pairs like '4,0 4,4'")
+    out = []
+    for pair in pairs:
+        parts = pair.split(",")
+        if len(parts) != 2:
+            raise argparse.ArgumentTypeError(
+                f"waypoint {pair!r} is not a pair x,y: write them like '4,0 4,4 0,4 0,0'"
+            )
+        try:
+            out.append((_number(parts[0]), _number(parts[1])))
+        except argparse.ArgumentTypeError as exc:
+            raise argparse.ArgumentTypeError(f"waypoint {pair!r}: {exc}") from None
+    return tuple(out)
+
+
+def _print_json(data: dict) -> None:
+    json.dump(data, sys.stdout, indent=2, allow_nan=False)
+    sys.stdout.write("\n")
+
+
+def _cmd_mission(args: argparse.Namespace) -> int:
+    from turtlesim2d.assignment import SQUARE
+    from turtlesim2d.mission import run_mission
+    from turtlesim2d.trajectory import save_csv
+
+    result = run_mission(
+        args.waypoints or SQUARE,
+        kp=args.kp,
+        kd=args.kd,
+        kv=args.kv,
+        max_speed=args.max_speed,
+        profile=args.profile,
+        dt=args.dt,
+    )
+    grade = result.grade()
+    written = []
+    if args.output:
+        written.append(save_csv(args.output, result.trajectory, columns=args.columns))
+    if args.plot:
+        written.append(_save_plot(result, args.plot, grade))
+    if args.json:
+        data = grade.to_dict()
+        data.update(
+            mission_time=result.mission_time,
+            stopped=result.stopped,
+            profile=result.profile.name,
+            gains={"kp": args.kp, "kd": args.kd, "kv": args.kv, "max_speed": args.max_speed},
+            files=[str(p) for p in written],
+        )
+        _print_json(data)
+    else:
+        g = result.gains
+        print(
+            f"Square mission, profile {result.profile.name!r}: Kp={g.kp:g}, Kd={g.kd:g}, "
+            f"Kv={g.kv:g}, max speed {g.max_speed:g} m/s"
+        )
+        print(
+            f"mission time {result.mission_time:.1f} s, "
+            + ("robot stopped" if result.stopped else "robot still MOVING at the end")
+            + (", TIMED OUT" if result.timed_out else "")
+        )
+        print(grade.table())
+        for path in written:
+            print(f"wrote {path}")
+    return 0
+
+
+def _save_plot(result, path: str, grade) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from turtlesim2d.trajectory import plot_trajectory
+
+    out = Path(path)
+    if out.suffix.lower() not in {".png", ".pdf", ".svg"}:
+        raise InputError(f"--plot {path}: the file must end in .png, .pdf or .svg")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(6, 6))
+    g = result.gains
+    plot_trajectory(
+        result.trajectory,
+        waypoints=result.waypoints,
+        ax=ax,
+        label=f"Kp={g.kp:g}, Kd={g.kd:g}, Kv={g.kv:g}",
+    )
+    ax.set_title(
+        f"{result.profile.name} profile: {grade.vertices_reached}/{len(grade.vertices)} vertices, "
+        f"{result.mission_time:.1f} s"
+    )
+    ax.legend(loc="center")
+    fig.savefig(out, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    return out
+
+
+def _cmd_grade(args: argparse.Namespace) -> int:
+    from turtlesim2d.grading import grade
+    from turtlesim2d.trajectory import load_csv
+
+    path = Path(args.file)
+    if path.suffix.lower() != ".csv" and not args.csv:
+        raise InputError(
+            f"{path}: expected a trajectory .csv file (use --csv to grade a file with "
+            "another ending as a trajectory)"
+        )
+    trajectory = load_csv(path)
+    verdict = grade(trajectory, mission_time=args.time)
+    if args.json:
+        data = verdict.to_dict()
+        data["file"] = str(path)
+        _print_json(data)
+    else:
+        print(f"Grading {path} ({len(trajectory)} samples)")
+        print(verdict.table())
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Build the argument parser.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The parser with all subcommands.
+    """
+    from turtlesim2d import __version__
+    from turtlesim2d.mission import DEFAULT_GAINS
+
+    parser = argparse.ArgumentParser(
+        prog="turtlesim2d",
+        description="The TurtleBot3 square assignment offline: simulate, grade, analyse.",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    m = sub.add_parser("mission", help="fly the square under the PD controller and grade it")
+    m.add_argument(
+        "--kp", type=_number, default=DEFAULT_GAINS.kp, help="heading PD Kp (%(default)s)"
+    )
+    m.add_argument(
+        "--kd", type=_number, default=DEFAULT_GAINS.kd, help="heading PD Kd per tick (%(default)s)"
+    )
+    m.add_argument(
+        "--kv", type=_number, default=DEFAULT_GAINS.kv, help="distance P gain, 1/s (%(default)s)"
+    )
+    m.add_argument(
+        "--max-speed",
+        type=_number,
+        default=DEFAULT_GAINS.max_speed,
+        help="speed cap, m/s (%(default)s)",
+    )
+    m.add_argument(
+        "--profile",
+        choices=sorted(PROFILES),
+        default="gazebo",
+        help="robot behaviour (%(default)s)",
+    )
+    m.add_argument("--dt", type=_number, default=0.1, help="control period, s (%(default)s)")
+    m.add_argument(
+        "--waypoints", type=_waypoints, default=None, help="waypoints as 'x,y x,y ...' (the square)"
+    )
+    m.add_argument("-o", "--output", metavar="CSV", help="write the full-rate trajectory here")
+    m.add_argument(
+        "--columns",
+        choices=("xy", "full"),
+        default="xy",
+        help="CSV columns: 'xy' is the seed's format, 'full' adds t, theta, v, omega (%(default)s)",
+    )
+    m.add_argument("--plot", metavar="FILE.png", help="write the seed-style trajectory plot here")
+    m.add_argument("--json", action="store_true", help="print one JSON object")
+    m.set_defaults(func=_cmd_mission)
+
+    g = sub.add_parser("grade", help="grade a trajectory.csv with the assignment's rubric")
+    g.add_argument("file", metavar="TRAJECTORY.csv", help="the trajectory to grade")
+    g.add_argument(
+        "--time",
+        type=_number,
+        default=None,
+        help="mission time, s, when the file has no time column",
+    )
+    g.add_argument(
+        "--csv", action="store_true", help="treat FILE as a trajectory CSV whatever its name"
+    )
+    g.add_argument("--json", action="store_true", help="print one JSON object")
+    g.set_defaults(func=_cmd_grade)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Arguments (without the program name); ``sys.argv[1:]`` by default.
+
+    Returns
+    -------
+    int
+        Exit status: 0 on success, 2 for bad input, 130 when interrupted.
+    """
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    func: Callable[[argparse.Namespace], int] = args.func
+    try:
+        return func(args)
+    except InputError as exc:
+        print(f"turtlesim2d {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print(f"turtlesim2d {args.command}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:  # e.g. `turtlesim2d mission --json | head`
+        sys.stderr.close()
+        return 0
