@@ -127,8 +127,8 @@ def body_twist(
 
     Examples
     --------
-    >>> body_twist(0.1, 0.3)
-    (0.2, 1.25)
+    >>> body_twist(-0.08, 0.08)
+    (0.0, 1.0)
     """
     return 0.5 * (left + right), (right - left) / wheel_separation
 
@@ -167,7 +167,7 @@ def arc_step(
 
     >>> x, y, th = arc_step(0.0, 0.0, 0.0, 1.0, 1.0, math.pi)
     >>> round(x, 12) + 0.0, round(y, 12), round(th, 12)
-    (0.0, 2.0, 3.141592653590)
+    (0.0, 2.0, 3.14159265359)
     """
     half = 0.5 * omega * dt
     # sin(h)/h, with its Taylor series where the division would lose digits.
