@@ -120,3 +120,15 @@ def test_custom_waypoints(capsys):
     data = json.loads(out)
     assert code == 0 and data["vertices_reached"] == 2
     assert np.allclose([v["target"] for v in data["vertices"]], [[2, 0], [2, 2]])
+
+
+def test_sparse_log_is_what_the_template_writes_and_grading_warns(capsys, tmp_path):
+    csv = tmp_path / "sparse.csv"
+    code, _, _ = run_cli(capsys, "mission", "-o", str(csv), "--columns", "sparse")
+    rows = np.loadtxt(csv, delimiter=",")
+    assert code == 0 and rows.shape[1] == 2
+    # one point per 100 odometry messages at 30 Hz: about one every 3.3 s of a ~46 s run
+    assert 10 <= len(rows) <= 16
+    code, out, _ = run_cli(capsys, "grade", str(csv), "--json")
+    data = json.loads(out)
+    assert any("sparse" in w or "apart" in w for w in data["warnings"])

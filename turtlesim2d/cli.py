@@ -80,7 +80,10 @@ def _cmd_mission(args: argparse.Namespace) -> int:
     grade = result.grade()
     written = []
     if args.output:
-        written.append(save_csv(args.output, result.trajectory, columns=args.columns))
+        if args.columns == "sparse":  # what the template's odom_callback logs
+            written.append(save_csv(args.output, result.trajectory.sparse(100), columns="xy"))
+        else:
+            written.append(save_csv(args.output, result.trajectory, columns=args.columns))
     if args.plot:
         written.append(_save_plot(result, args.plot, grade))
     if args.json:
@@ -209,9 +212,11 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("-o", "--output", metavar="CSV", help="write the full-rate trajectory here")
     m.add_argument(
         "--columns",
-        choices=("xy", "full"),
+        choices=("xy", "sparse", "full"),
         default="xy",
-        help="CSV columns: 'xy' is the seed's format, 'full' adds t, theta, v, omega (%(default)s)",
+        help="CSV content: 'xy' is the seed's x,y format at the full 30 Hz rate, 'sparse' the "
+        "template's own log (one point per 100 odometry messages), 'full' adds a header and "
+        "t, theta, v, omega (%(default)s)",
     )
     m.add_argument("--plot", metavar="FILE.png", help="write the seed-style trajectory plot here")
     m.add_argument("--json", action="store_true", help="print one JSON object")
