@@ -339,7 +339,18 @@ class FaultStreams:
         self._drop = np.empty(0, dtype=bool)
 
     def noise(self, upto: int) -> np.ndarray:
-        """Return the noise rows 0 .. ``upto - 1``, shape (upto, 3), in m, m, rad."""
+        """Return the noise rows of messages 0 .. ``upto - 1``.
+
+        Parameters
+        ----------
+        upto : int
+            Number of messages.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (upto, 3): x, y (m) and theta (rad) noise of each message.
+        """
         std = np.asarray(self.faults.odom_noise)
         while self._noise.shape[0] < upto:
             block = self._noise_rng.standard_normal((BLOCK, 3)) * std
@@ -347,7 +358,18 @@ class FaultStreams:
         return self._noise[:upto]
 
     def dropped(self, upto: int) -> np.ndarray:
-        """Return the drop verdicts of messages 0 .. ``upto - 1`` (message 0 is never lost)."""
+        """Return the drop verdicts of messages 0 .. ``upto - 1``.
+
+        Parameters
+        ----------
+        upto : int
+            Number of messages.
+
+        Returns
+        -------
+        numpy.ndarray of bool
+            True where the message is lost (message 0, the spawn message, never is).
+        """
         p = self.faults.drop_probability
         while self._drop.shape[0] < upto:
             block = self._drop_rng.random(BLOCK) < p
