@@ -80,6 +80,7 @@ def _cmd_mission(args: argparse.Namespace) -> int:
     grade = result.grade()
     written = []
     if args.output:
+        Path(args.output).parent.mkdir(parents=True, exist_ok=True)
         if args.columns == "sparse":  # what the template's odom_callback logs
             written.append(save_csv(args.output, result.trajectory.sparse(100), columns="xy"))
         else:
