@@ -222,3 +222,30 @@ def test_plots_draw_something():
 def test_bad_input_raises_input_error(call):
     with pytest.raises(InputError):
         call()
+
+
+def test_simulated_turn_reaches_the_set_point_and_logs_each_tick():
+    sim = an.simulated_turn(2, 0.5, duration=4.0)
+    assert len(sim.t) == 41
+    assert sim.heading[0] == pytest.approx(0.0)
+    assert sim.heading[-1] == pytest.approx(math.pi / 2, abs=0.01)
+    # The first command is the seed's (Kp + Kd) e from previous_error = 0.
+    assert sim.omega[0] == pytest.approx(2.5 * math.pi / 2)
+
+
+def test_burger_turn_matches_the_clamped_linear_loop():
+    """No wheel ramp on the real-robot profile: the clamped linear loop predicts it to ~2 deg."""
+    cmp = an.compare_turn(8, 2, profile="burger")
+    assert cmp["rms_clamped"] < math.radians(4)
+    assert cmp["rms"] > 3 * cmp["rms_clamped"]  # the unclamped prediction is far off
+    assert np.max(np.abs(cmp["simulated"].omega)) > 2.84  # the PD asks for more than it gets
+
+
+def test_gazebo_wheel_ramp_makes_brisk_gains_overshoot():
+    """Linear theory: no overshoot for Kp=8, Kd=2. Gazebo's 1 m/s^2 wheel ramp adds lag."""
+    cmp = an.compare_turn(8, 2, profile="gazebo")
+    assert cmp["overshoot_linear"] == pytest.approx(0.0, abs=1e-9)
+    assert cmp["overshoot_simulated"] > 0.3
+    gentle = an.compare_turn(1, 0, profile="gazebo")
+    assert gentle["rms"] < math.radians(5)
+    assert gentle["rms"] < cmp["rms"] / 5

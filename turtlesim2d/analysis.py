@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -53,6 +53,7 @@ __all__ = [
     "characteristic_polynomial",
     "closed_loop",
     "closed_loop_poles",
+    "compare_turn",
     "gain_margin",
     "is_stable",
     "jury_region",
@@ -66,6 +67,7 @@ __all__ = [
     "plot_step_responses",
     "root_locus",
     "saturated_step_response",
+    "simulated_turn",
     "spectral_radius",
     "step_response",
     "z_variable",
@@ -812,3 +814,109 @@ def plot_step_responses(
     ax_h.grid(True)
     ax_w.grid(True)
     return ax_h, ax_w
+
+
+# ---------------------------------------------------------------------------------------------
+# Theory against simulation
+# ---------------------------------------------------------------------------------------------
+
+
+def simulated_turn(
+    kp: float,
+    kd: float,
+    step: float = math.pi / 2,
+    duration: float = 3.0,
+    profile: str = "gazebo",
+    **profile_options: object,
+) -> StepResponse:
+    """Turn the simulated Burger in place under the seed's PD, like the linear loop's step.
+
+    The robot starts at rest facing +x; every 0.1 s the heading PD
+    (:class:`~turtlesim2d.controller.HeadingController`, set point ``step``) reads the latest
+    odometry yaw and sends ``cmd_vel = (0, omega)``. The simulator adds what the linear model
+    leaves out: the 30 Hz plugin update, the wheel ramp, slip, and (``"burger"``) the clamp.
+
+    Parameters
+    ----------
+    kp, kd : float
+        The PD gains (1/s).
+    step : float
+        Heading set point (rad), within (-pi, pi).
+    duration : float
+        Length of the run (s).
+    profile : str
+        ``"gazebo"`` or ``"burger"``.
+    **profile_options
+        Profile options to change (see :func:`turtlesim2d.model.get_profile`).
+
+    Returns
+    -------
+    StepResponse
+        The odometry heading (unwrapped) and the command at each tick, on the same time grid
+        as :func:`step_response`.
+    """
+    from turtlesim2d.controller import HeadingController
+    from turtlesim2d.model import NS_PER_S, Burger
+
+    kp, kd = _check_gain("Kp", kp), _check_gain("Kd", kd)
+    step = _check_gain("step", step)
+    t = _ticks(duration, SAMPLE_TIME)
+    robot = Burger(profile, record=False, **profile_options)
+    pd = HeadingController(kp, kd)
+    pd.setPoint(step)
+    heading = np.zeros_like(t)
+    omega = np.zeros_like(t)
+    period_ns = round(SAMPLE_TIME * NS_PER_S)
+    for k in range(len(t)):
+        theta = robot.odometry.theta
+        heading[k] = theta
+        omega[k] = pd.update(theta)
+        robot.command(0.0, omega[k])
+        robot.advance_to((k + 1) * period_ns)
+    return StepResponse(t=t, heading=np.unwrap(heading), omega=omega, step=step)
+
+
+def compare_turn(
+    kp: float,
+    kd: float,
+    step: float = math.pi / 2,
+    duration: float = 3.0,
+    profile: str = "gazebo",
+) -> dict[str, Any]:
+    """Compare the linear prediction of a turn with the simulator's, as numbers.
+
+    Parameters
+    ----------
+    kp, kd : float
+        The PD gains (1/s).
+    step : float
+        Heading set point (rad).
+    duration : float
+        Length of the runs (s).
+    profile : str
+        Simulator profile.
+
+    Returns
+    -------
+    dict
+        ``"linear"``, ``"clamped"`` (the linear loop with the Burger's 2.84 rad/s clamp) and
+        ``"simulated"`` (StepResponse); ``"rms"`` and ``"max"``: the heading difference
+        simulated - linear over the run (rad); ``"rms_clamped"``: the same against the clamped
+        loop; the overshoots (fractions of the step) and 2 % settling times (s).
+    """
+    lin = step_response(kp, kd, step, duration)
+    clamped = saturated_step_response(kp, kd, step, BURGER_OMEGA_MAX, duration)
+    sim = simulated_turn(kp, kd, step, duration, profile)
+    diff = sim.heading - lin.heading
+    return {
+        "linear": lin,
+        "clamped": clamped,
+        "simulated": sim,
+        "rms": float(np.sqrt(np.mean(diff**2))),
+        "max": float(np.max(np.abs(diff))),
+        "rms_clamped": float(np.sqrt(np.mean((sim.heading - clamped.heading) ** 2))),
+        "overshoot_linear": lin.overshoot,
+        "overshoot_simulated": sim.overshoot,
+        "settling_linear": lin.settling_time(),
+        "settling_simulated": sim.settling_time(),
+    }
