@@ -21,7 +21,7 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
-	$(BIN)/ruff check turtlesim2d tests benchmarks
+	$(BIN)/ruff check turtlesim2d tests $(wildcard benchmarks)
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
