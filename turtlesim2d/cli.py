@@ -87,6 +87,22 @@ def _cmd_mission(args: argparse.Namespace) -> int:
             written.append(save_csv(args.output, result.trajectory, columns=args.columns))
     if args.plot:
         written.append(_save_plot(result, args.plot, grade))
+    robustness = None
+    if args.robust:
+        from turtlesim2d.robust import robust_mission
+
+        if args.profile != "gazebo":
+            raise InputError("--robust varies the gazebo profile: use it with --profile gazebo")
+        robustness = robust_mission(
+            args.waypoints or SQUARE,
+            kp=args.kp,
+            kd=args.kd,
+            kv=args.kv,
+            max_speed=args.max_speed,
+            dt=args.dt,
+            seed=args.seed,
+            keep_trajectories=False,
+        )
     if args.json:
         data = grade.to_dict()
         data.update(
@@ -96,6 +112,8 @@ def _cmd_mission(args: argparse.Namespace) -> int:
             gains={"kp": args.kp, "kd": args.kd, "kv": args.kv, "max_speed": args.max_speed},
             files=[str(p) for p in written],
         )
+        if robustness is not None:
+            data["robustness"] = robustness.to_dict()
         _print_json(data)
     else:
         g = result.gains
@@ -109,6 +127,10 @@ def _cmd_mission(args: argparse.Namespace) -> int:
             + (", TIMED OUT" if result.timed_out else "")
         )
         print(grade.table())
+        if robustness is not None:
+            n = robustness.n_variants
+            print(f"\nRobustness ({n} plausible Gazebo variants, seed {args.seed}):")
+            print(robustness.table())
         for path in written:
             print(f"wrote {path}")
     return 0
@@ -166,6 +188,33 @@ def _cmd_grade(args: argparse.Namespace) -> int:
     return 0
 
 
+def _seed(text: str) -> int:
+    """Parse a whole number >= 0 for ``--seed``."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is negative: give a whole number >= 0")
+    return value
+
+
+def _add_robust_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add ``--robust`` and ``--seed`` (see :mod:`turtlesim2d.robust`)."""
+    parser.add_argument(
+        "--robust",
+        action="store_true",
+        help="also grade under 12 plausible Gazebo variants and say whether the verdict is "
+        "fragile (docs/model-variants.md)",
+    )
+    parser.add_argument(
+        "--seed",
+        type=_seed,
+        default=0,
+        help="seed of --robust's odometry-noise draws (%(default)s)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Build the argument parser.
 
@@ -221,6 +270,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     m.add_argument("--plot", metavar="FILE.png", help="write the seed-style trajectory plot here")
     m.add_argument("--json", action="store_true", help="print one JSON object")
+    _add_robust_arguments(m)
     m.set_defaults(func=_cmd_mission)
 
     g = sub.add_parser("grade", help="grade a trajectory.csv with the assignment's rubric")
