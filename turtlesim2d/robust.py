@@ -43,6 +43,7 @@ from __future__ import annotations
 import math
 import multiprocessing
 import os
+import textwrap
 import time
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -710,7 +711,10 @@ def _variant_table(r: Robustness) -> str:
             f"{r.grade.time_limit:g} s), slowest: {slow.variant.name}"
         )
     lines.append(f"nominal ({r.nominal.variant.name}): {r.grade.verdict}")
-    lines.extend(f"  {reason}" for reason in r.reasons)
+    lines.extend(
+        textwrap.fill(reason, len(head), initial_indent="  ", subsequent_indent="    ")
+        for reason in r.reasons
+    )
     lines.append(r.summary)
     return "\n".join(lines)
 
@@ -1093,8 +1097,6 @@ def plot_robustness(
     InputError
         When the result holds no trajectories.
     """
-    import textwrap
-
     from turtlesim2d.trajectory import plot_trajectory
 
     if not isinstance(result, Robustness):
