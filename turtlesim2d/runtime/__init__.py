@@ -1,0 +1,34 @@
+"""Grade a student's unmodified ``closed_loop.py``: in-process, or against real ROS 1.
+
+In-process (the default) the script runs in a subprocess with the kit's stand-ins for
+``rospy``, ``tf``, ``std_msgs``, ``geometry_msgs``, ``nav_msgs`` and ``rosgraph_msgs``
+(:mod:`turtlesim2d.runtime.stubs`) on a simulated clock: a two-minute mission grades in
+about a second, the same way every run. With ``ros=True`` it runs against real ROS 1 from
+Debian's packages (:mod:`turtlesim2d.runtime.ros`), the simulator as a ROS node in
+Gazebo's place. Either way the robot's ground truth is recorded at the plugin's 30 Hz and
+graded by :func:`turtlesim2d.grading.grade`.
+
+Examples
+--------
+>>> from turtlesim2d.runtime import grade_script
+>>> result = grade_script("closed_loop.py")          # doctest: +SKIP
+>>> print(result.report())                            # doctest: +SKIP
+"""
+
+from turtlesim2d.runtime.grader import (
+    STATUSES,
+    ScriptResult,
+    find_scripts,
+    folder_table,
+    grade_folder,
+    grade_script,
+)
+
+__all__ = [
+    "STATUSES",
+    "ScriptResult",
+    "find_scripts",
+    "folder_table",
+    "grade_folder",
+    "grade_script",
+]

@@ -1,0 +1,711 @@
+"""Grade a student's ``closed_loop.py``: run it, then judge the ground truth by the rubric.
+
+:func:`grade_script` runs the unmodified script (in-process by default, or ``ros=True``
+against real ROS 1), records the robot's full-rate ground truth itself and returns a
+:class:`ScriptResult`: the rubric's :class:`~turtlesim2d.grading.Grade` plus what the
+script did (exited by itself, exit status, crashed and why, timed out, robot stopped or
+still moving, its own ``trajectory.csv``). :func:`grade_folder` does it for every script
+in a folder and :func:`folder_table` prints the summary.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import textwrap
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from turtlesim2d.assignment import TIME_LIMIT
+from turtlesim2d.errors import InputError
+from turtlesim2d.grading import Grade, grade
+from turtlesim2d.model import PROFILES, get_profile
+from turtlesim2d.runtime.common import (
+    CMD_VEL_TOPICS,
+    COAST_S,
+    ODOM_TOPICS,
+    RESET_TOPICS,
+    parse_exception_line,
+    traceback_tail,
+)
+from turtlesim2d.runtime.runs import RawRun, run_inprocess
+from turtlesim2d.trajectory import Trajectory, load_csv, save_csv
+
+__all__ = [
+    "STATUSES",
+    "ScriptResult",
+    "find_scripts",
+    "folder_table",
+    "grade_folder",
+    "grade_script",
+]
+
+#: What can become of a script, as :attr:`ScriptResult.status` names it.
+STATUSES = {
+    "finished": "finished by itself",
+    "crashed": "crashed",
+    "syntax_error": "does not compile",
+    "import_error": "failed to import a module",
+    "timed_out": "shut down at the time limit",
+    "killed": "killed",
+    "no_report": "ended without a report",
+}
+
+#: Body speed below which the robot counts as stopped at the end of the coast (m/s, rad/s).
+STOPPED_SPEED = 1e-3
+
+#: Default wall-clock guard of one run (s).
+WALL_LIMIT = 120.0
+
+
+@dataclass
+class ScriptResult:
+    """The verdict on one script, and what the script did.
+
+    Attributes
+    ----------
+    script : pathlib.Path
+        The script graded.
+    mode : str
+        ``"in-process"`` or ``"ros"``.
+    profile : str
+        The simulator profile (``"gazebo"`` or ``"burger"``).
+    grade : Grade
+        The rubric's verdict on the ground truth up to the script's end.
+    truth : Trajectory
+        Ground truth at every plugin update (30 Hz) from the start to the script's end.
+    coast : Trajectory or None
+        Ground truth during the :data:`~turtlesim2d.runtime.common.COAST_S` seconds after the
+        script ended (the robot holds the last command in Gazebo).
+    script_trajectory : Trajectory or None
+        The script's own ``trajectory.csv``, read back; None if it wrote none or it is empty.
+    script_csv : str or None
+        That file's text, kept verbatim.
+    status : str
+        One of :data:`STATUSES`.
+    exit_code : int or None
+        The script's exit status (None when it was killed).
+    exited : bool
+        True if the script ended by itself with status 0 before the time limit.
+    timed_out : bool
+        True if it was still running at the time limit.
+    stopped : bool
+        True if the robot was at rest at the end of the coast.
+    last_command : tuple of float
+        The last ``cmd_vel`` the simulator received (v m/s, omega rad/s).
+    final_speed : tuple of float
+        Body twist at the end of the coast (m/s, rad/s).
+    coast_distance : float
+        Distance the robot travelled during the coast (m).
+    mission_time : float
+        Simulated time from the script's start to its end (s).
+    problem : str or None
+        What went wrong, in one sentence, with what to do (None if nothing did).
+    traceback : str or None
+        The last lines of the script's traceback, when it crashed.
+    notes : list of str
+        Other facts worth knowing (topics nobody listens to, callback errors, ...).
+    stdout : str
+        The script's output (the last 20 000 characters).
+    stderr : str
+        Its standard error (likewise).
+    wall_time : float
+        Wall time of the run (s).
+    details : dict
+        The raw report of the run.
+    """
+
+    script: Path
+    mode: str
+    profile: str
+    grade: Grade
+    truth: Trajectory
+    coast: Trajectory | None
+    script_trajectory: Trajectory | None
+    script_csv: str | None
+    status: str
+    exit_code: int | None
+    exited: bool
+    timed_out: bool
+    stopped: bool
+    last_command: tuple[float, float]
+    final_speed: tuple[float, float]
+    coast_distance: float
+    mission_time: float
+    problem: str | None
+    traceback: str | None
+    notes: list[str] = field(default_factory=list)
+    stdout: str = ""
+    stderr: str = ""
+    wall_time: float = 0.0
+    details: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def verdict(self) -> str:
+        """One line: the grade's verdict plus the script's fate."""
+        fate = STATUSES.get(self.status, self.status)
+        robot = "robot stopped" if self.stopped else "robot still MOVING"
+        return f"{self.grade.verdict} ({fate}; {robot})"
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return a JSON-ready dict: the grade's fields plus the script's.
+
+        Returns
+        -------
+        dict
+            :meth:`Grade.to_dict` (``vertices_reached``, ``vertices``, ``score``,
+            ``timed_out``, ...) with ``script``, ``mode``, ``profile``, ``status``,
+            ``exit_code``, ``exited``, ``stopped``, ``last_command``, ``final_speed``,
+            ``coast_distance``, ``problem``, ``traceback``, ``notes``, ``wall_time`` and
+            ``script_trajectory`` (samples in the script's own log, or None).
+        """
+        data = self.grade.to_dict()
+        data.update(
+            script=str(self.script),
+            mode=self.mode,
+            profile=self.profile,
+            status=self.status,
+            exit_code=self.exit_code,
+            exited=self.exited,
+            timed_out=self.timed_out,
+            stopped=self.stopped,
+            last_command=[float(c) for c in self.last_command],
+            final_speed=[float(c) for c in self.final_speed],
+            coast_distance=float(self.coast_distance),
+            mission_time=float(self.mission_time),
+            problem=self.problem,
+            traceback=self.traceback,
+            notes=list(self.notes),
+            wall_time=float(self.wall_time),
+            ground_truth_samples=len(self.truth),
+            script_trajectory=None
+            if self.script_trajectory is None
+            else {"samples": len(self.script_trajectory)},
+        )
+        return data
+
+    def report(self) -> str:
+        """Return the readable report: the script's fate, the robot, the grade table."""
+        name = self.script.name
+        lines = [f"{name}: {self.mode}, {self.profile} profile"]
+        fate = STATUSES.get(self.status, self.status)
+        code = "" if self.exit_code is None else f", exit status {self.exit_code}"
+        lines.append(
+            f"  script: {fate}{code} after {self.mission_time:.1f} s of simulated time "
+            f"(wall time {self.wall_time:.1f} s)"
+        )
+        if self.problem:
+            lines.append(_wrap(f"  problem: {self.problem}"))
+        if self.traceback:
+            lines.append("  traceback (last lines):")
+            lines.extend("    " + ln for ln in self.traceback.splitlines())
+        v, w = self.last_command
+        if self.stopped:
+            robot = f"  robot: stopped (last command v={v:g} m/s, omega={w:g} rad/s)"
+            if abs(v) > 0 or abs(w) > 0:
+                robot += (
+                    "; it stopped only because the firmware's 0.5 s cmd_vel timeout "
+                    "stopped the wheels: in Gazebo it would keep moving"
+                )
+        else:
+            fv, fw = self.final_speed
+            robot = (
+                f"  robot: still MOVING after the script ended: its last command was "
+                f"v={v:g} m/s, omega={w:g} rad/s, which the Gazebo plugin holds forever; "
+                f"{COAST_S:g} s later it had gone {self.coast_distance:.2f} m further and "
+                f"moved at v={fv:.3f} m/s, omega={fw:.3f} rad/s (publish a zero Twist before "
+                "exiting)"
+            )
+        lines.append(_wrap(robot))
+        lines.append(self.grade.table())
+        n_truth = len(self.truth)
+        if self.script_trajectory is not None:
+            own = f"{len(self.script_trajectory)} samples"
+        elif self.script_csv is not None:
+            own = "empty or unreadable"
+        else:
+            own = "not written"
+        lines.append(
+            _wrap(
+                f"ground truth: {n_truth} samples at the plugin's 30 Hz (graded); the script's "
+                f"own trajectory.csv: {own}"
+            )
+        )
+        lines.extend(_wrap(f"note: {n}") for n in self.notes)
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.report()
+
+    def save(self, outdir: str | Path) -> list[Path]:
+        """Write the ground truth, the script's own log, the JSON and a plot into ``outdir``.
+
+        Parameters
+        ----------
+        outdir : str or pathlib.Path
+            Folder (created if missing). Files are named after the script:
+            ``NAME.truth.csv`` (``t,x,y,theta,v,omega`` at 30 Hz), ``NAME.trajectory.csv``
+            (the script's own file, verbatim), ``NAME.json`` and ``NAME.png`` (both paths).
+
+        Returns
+        -------
+        list of pathlib.Path
+            The files written.
+        """
+        out = Path(outdir)
+        out.mkdir(parents=True, exist_ok=True)
+        stem = self.script.stem
+        written = [save_csv(out / f"{stem}.truth.csv", self.truth, columns="full")]
+        if self.script_csv is not None:
+            own = out / f"{stem}.trajectory.csv"
+            own.write_text(self.script_csv)
+            written.append(own)
+        js = out / f"{stem}.json"
+        js.write_text(json.dumps(self.to_dict(), indent=2, allow_nan=False) + "\n")
+        written.append(js)
+        written.append(self.plot(out / f"{stem}.png"))
+        return written
+
+    def plot(self, path: str | Path) -> Path:
+        """Plot the ground truth and the script's own log side by side on the square.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            Image file (``.png``, ``.pdf`` or ``.svg``).
+
+        Returns
+        -------
+        pathlib.Path
+            The file written.
+        """
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from turtlesim2d.trajectory import plot_trajectory
+
+        out = Path(path)
+        if out.suffix.lower() not in {".png", ".pdf", ".svg"}:
+            raise InputError(f"{path}: the plot file must end in .png, .pdf or .svg")
+        fig, ax = plt.subplots(figsize=(6, 6))
+        plot_trajectory(self.truth, ax=ax, label="ground truth (30 Hz)")
+        if self.coast is not None and len(self.coast) > 1 and self.coast_distance > 0.01:
+            ax.plot(self.coast.x, self.coast.y, ":", color="tab:red", lw=2,
+                    label=f"after the script ended ({COAST_S:g} s)")
+        if self.script_trajectory is not None and len(self.script_trajectory):
+            ax.plot(self.script_trajectory.x, self.script_trajectory.y, "o--", color="tab:orange",
+                    ms=4, lw=1, label="the script's trajectory.csv")
+        ax.set_title(f"{self.script.name} ({self.mode}): {self.grade.verdict}", fontsize=9)
+        ax.legend(loc="center", fontsize=8)
+        fig.savefig(out, dpi=110, bbox_inches="tight")
+        plt.close(fig)
+        return out
+
+
+def _wrap(text: str) -> str:
+    return textwrap.fill(text, 88, subsequent_indent="    ", break_on_hyphens=False)
+
+
+# -- building the result ----------------------------------------------------------------
+def _trajectory(truth: dict[str, np.ndarray], mask: np.ndarray) -> Trajectory:
+    return Trajectory(**{k: truth[k][mask] for k in ("t", "x", "y", "theta", "v", "omega")})
+
+
+def _script_log(text: str | None) -> Trajectory | None:
+    if text is None or not text.strip():
+        return None
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        p = Path(tmp) / "trajectory.csv"
+        p.write_text(text)
+        try:
+            return load_csv(p)
+        except InputError:
+            return None
+
+
+def _topic_notes(info: dict[str, Any]) -> list[str]:
+    notes = []
+    published = info.get("published") or {}
+    for topic, (typ, count) in sorted(published.items()):
+        if topic in CMD_VEL_TOPICS and typ != "geometry_msgs/Twist":
+            notes.append(
+                f"it published {typ} on /{topic}; the robot takes geometry_msgs/Twist there"
+            )
+        elif topic in RESET_TOPICS and typ != "std_msgs/Empty":
+            notes.append(f"it published {typ} on /{topic}; /reset takes std_msgs/Empty")
+        elif topic not in CMD_VEL_TOPICS and topic not in RESET_TOPICS:
+            notes.append(
+                f"it published {count} message(s) on /{topic}, which nothing listens to (the "
+                "robot takes /cmd_vel or cmd_vel_mux/input/navi, and /reset)"
+            )
+    subscribed = info.get("subscribed") or {}
+    for topic, typ in sorted(subscribed.items()):
+        if topic in ODOM_TOPICS and typ != "nav_msgs/Odometry":
+            notes.append(f"it subscribed to /{topic} as {typ}; odom carries nav_msgs/Odometry")
+        elif topic not in ODOM_TOPICS:
+            notes.append(f"it subscribed to /{topic}, on which nothing is published (use odom)")
+    if info.get("initialized") and not any(t in CMD_VEL_TOPICS for t in published):
+        notes.append("it never published a velocity command on /cmd_vel")
+    return notes
+
+
+def _classify(raw: RawRun, source: str | None) -> tuple[str, str | None, str | None]:
+    """Status, problem sentence and traceback tail of a run."""
+    info = raw.info
+    st = info.get("status")
+    exc = info.get("exception") or None
+    if st == "killed":
+        why = info.get("killed") or "it did not stop"
+        where = info.get("hung_at")
+        return "killed", f"{why}" + (f" (it was at {where})" if where else ""), None
+    if st == "internal_error":
+        tail = (exc or {}).get("tail")
+        return "no_report", f"the grader failed: {(exc or {}).get('message')}", tail
+    if st is None or not info.get("final", True):
+        tail = traceback_tail(raw.stderr) if raw.stderr.strip() else None
+        code = raw.returncode if raw.returncode is not None else info.get("exit_code")
+        return "no_report", (
+            "the run ended without a final report"
+            + (f" (exit status {code})" if code is not None else "")
+            + "; see the script's standard error"
+        ), tail
+    if st == "syntax_error":
+        return "syntax_error", (exc or {}).get("diagnosis"), (exc or {}).get("tail")
+    if st == "unreadable":
+        return "syntax_error", f"the script cannot be read: {(exc or {}).get('message')}", None
+    if st == "exception" and exc is not None:
+        tail = exc.get("tail")
+        name = exc.get("type", "")
+        if name in ("ModuleNotFoundError", "ImportError") and not info.get("initialized"):
+            return "import_error", exc.get("diagnosis"), tail
+        if info.get("limit_hit") and name in ("ROSInterruptException", "KeyboardInterrupt"):
+            return "timed_out", (
+                f"it was still running at the time limit and ended with an uncaught {name}"
+            ), tail
+        return "crashed", exc.get("diagnosis"), tail
+    if info.get("limit_hit"):
+        return "timed_out", None, None
+    return "finished", None, None
+
+
+def build_result(raw: RawRun, script: Path, profile: str, time_limit: float) -> ScriptResult:
+    """Turn a :class:`~turtlesim2d.runtime.runs.RawRun` into a :class:`ScriptResult`.
+
+    Parameters
+    ----------
+    raw : RawRun
+        What the run produced.
+    script : pathlib.Path
+        The script.
+    profile : str
+        The profile it ran under.
+    time_limit : float
+        The time limit applied (s).
+
+    Returns
+    -------
+    ScriptResult
+        The verdict.
+    """
+    info = raw.info
+    try:
+        source = script.read_text(errors="replace")
+    except OSError:
+        source = None
+    status, problem, tail = _classify(raw, source)
+    truth = raw.truth
+    t_end = float(info.get("t_end", 0.0))
+    if truth is None or len(truth.get("t", ())) == 0:
+        truth = {k: np.zeros(1) for k in ("t", "x", "y", "theta", "v", "omega")}
+        t_end = 0.0
+    t = truth["t"]
+    graded = _trajectory(truth, t <= t_end + 1e-9)
+    after = t > t_end + 1e-9
+    coast = _trajectory(truth, after) if after.any() else None
+    if coast is not None and len(coast):
+        cx = np.concatenate(([graded.x[-1]], coast.x))
+        cy = np.concatenate(([graded.y[-1]], coast.y))
+        coast_distance = float(np.hypot(np.diff(cx), np.diff(cy)).sum())
+        final_speed = (float(coast.v[-1]), float(coast.omega[-1]))
+    else:
+        coast_distance = 0.0
+        final_speed = (float(graded.v[-1]), float(graded.omega[-1]))
+    stopped = abs(final_speed[0]) < STOPPED_SPEED and abs(final_speed[1]) < STOPPED_SPEED
+    timed_out = bool(info.get("limit_hit")) or t_end > time_limit
+    if timed_out and status == "finished":
+        status = "timed_out"
+    exit_code = info.get("exit_code") if status != "killed" else None
+    if raw.mode == "ros" and raw.returncode is not None and status not in ("killed",):
+        exit_code = raw.returncode
+    exited = status == "finished" and exit_code == 0 and not timed_out
+    g = grade(graded, mission_time=t_end, timed_out=timed_out, time_limit=time_limit, exited=exited)
+    notes = _topic_notes(info)
+    if status == "finished" and exit_code not in (0, None):
+        notes.append(f"it exited with status {exit_code} (sys.exit with an error code)")
+    if info.get("callback_errors"):
+        text = info.get("callback_error_text") or ""
+        last = parse_exception_line(traceback_tail(text, 3)) if text else None
+        what = f" ({last[0]}: {last[1]})" if last else ""
+        notes.append(
+            f"its subscriber callback raised {info['callback_errors']} time(s){what}; rospy logs "
+            "and drops these, so the script ran on without those poses"
+        )
+    if info.get("dead_callbacks"):
+        notes.append("sys.exit() in a callback ended only rospy's receive thread (as in rospy)")
+    if info.get("bad_commands"):
+        t0, v0, w0 = info["bad_commands"][0]
+        notes.append(
+            f"it published a non-finite cmd_vel (v={v0}, omega={w0}) at t={t0:.1f} s; ignored"
+        )
+    if info.get("nudges"):
+        notes.append(
+            f"its loop made rospy calls without sleeping: simulated time moved 1 ms per call "
+            f"after {20} calls in a row ({info['nudges']} times); add rate.sleep() to the loop"
+        )
+    if info.get("stall_steps"):
+        notes.append(
+            f"it busy-waited without rospy calls; time was moved on {info['stall_steps']} "
+            "time(s) by the wall-clock guard, so this result may vary from run to run"
+        )
+    if status == "timed_out" and raw.script_csv is not None:
+        notes.append("its finally: block ran after the shutdown and saved its trajectory.csv")
+    notes.extend(raw.extra.get("notes", []))
+    return ScriptResult(
+        script=script,
+        mode=raw.mode,
+        profile=profile,
+        grade=g,
+        truth=graded,
+        coast=coast,
+        script_trajectory=_script_log(raw.script_csv),
+        script_csv=raw.script_csv,
+        status=status,
+        exit_code=exit_code,
+        exited=exited,
+        timed_out=timed_out,
+        stopped=stopped,
+        last_command=tuple(info.get("last_command") or (0.0, 0.0)),
+        final_speed=final_speed,
+        coast_distance=coast_distance,
+        mission_time=t_end,
+        problem=problem,
+        traceback=tail,
+        notes=notes,
+        stdout=raw.stdout,
+        stderr=raw.stderr,
+        wall_time=raw.wall_time,
+        details={**info, **{k: v for k, v in raw.extra.items() if k != "notes"}},
+    )
+
+
+# -- the public functions ---------------------------------------------------------------
+def _check_script(path: str | Path) -> Path:
+    p = Path(path)
+    if not p.exists():
+        raise InputError(f"{p}: no such file; give the path of the student's closed_loop.py")
+    if not p.is_file():
+        raise InputError(f"{p}: not a file; grade a folder with grade_folder()")
+    if p.suffix != ".py":
+        raise InputError(f"{p}: expected a Python script (.py), e.g. closed_loop.py")
+    return p.resolve()
+
+
+def grade_script(
+    path: str | Path,
+    *,
+    ros: bool = False,
+    profile: str = "gazebo",
+    time_limit: float = TIME_LIMIT,
+    wall_limit: float = WALL_LIMIT,
+    outdir: str | Path | None = None,
+    **overrides: Any,
+) -> ScriptResult:
+    """Run a student's script unmodified against the simulated robot and grade it.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The script (``closed_loop.py``). It runs with its own folder first on ``sys.path``
+        and a scratch folder as the working directory; its ``trajectory.csv`` is kept.
+    ros : bool
+        False (default): in-process, with the kit's stand-in for rospy on a simulated clock.
+        True: against real ROS 1 from Debian's packages, the simulator as a ROS node.
+    profile : str
+        ``"gazebo"`` (the autograder's world, default) or ``"burger"`` (the real robot).
+    time_limit : float
+        Simulated seconds after which the script is shut down, as the autograder does
+        (default 240).
+    wall_limit : float
+        Wall-clock seconds after which the run is stopped whatever the script does.
+    outdir : str or pathlib.Path, optional
+        If given, :meth:`ScriptResult.save` writes the files there.
+    **overrides
+        Profile options to change (see :func:`turtlesim2d.model.get_profile`).
+
+    Returns
+    -------
+    ScriptResult
+        The grade and the script's fate; ``print(result)`` shows the report.
+
+    Raises
+    ------
+    InputError
+        If the path is not a ``.py`` file, the profile or an option is unknown, a limit is
+        not a positive number, or ``ros=True`` and ROS is not installed (the message says
+        how to install it).
+    """
+    script = _check_script(path)
+    if profile not in PROFILES:
+        raise InputError(f"unknown profile {profile!r}: choose one of {', '.join(PROFILES)}")
+    get_profile(profile, **overrides)  # validates the overrides
+    for name, value in (("time_limit", time_limit), ("wall_limit", wall_limit)):
+        if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+            raise InputError(f"{name} must be a positive number of seconds, got {value!r}")
+    if ros:
+        from turtlesim2d.runtime.ros import run_ros
+
+        raw = run_ros(script, profile=profile, time_limit=float(time_limit),
+                      wall_limit=float(wall_limit), overrides=overrides)
+    else:
+        raw = run_inprocess(script, profile=profile, time_limit=float(time_limit),
+                            wall_limit=float(wall_limit), overrides=overrides)
+    result = build_result(raw, script, profile, float(time_limit))
+    if outdir is not None:
+        result.save(outdir)
+    return result
+
+
+def find_scripts(folder: str | Path) -> list[Path]:
+    """Return the ROS scripts in a folder tree: ``.py`` files that use rospy.
+
+    Parameters
+    ----------
+    folder : str or pathlib.Path
+        A folder of submissions (``alice/closed_loop.py``, ``bob.py``, ...).
+
+    Returns
+    -------
+    list of pathlib.Path
+        Sorted; helper modules and ``visualize.py`` (no ``rospy``) are left out, as are
+        hidden folders and ``__pycache__``.
+
+    Raises
+    ------
+    InputError
+        If ``folder`` is not a folder.
+    """
+    root = Path(folder)
+    if not root.is_dir():
+        raise InputError(f"{root}: not a folder")
+    found = []
+    for p in sorted(root.rglob("*.py")):
+        rel = p.relative_to(root).parts
+        if any(part.startswith(".") or part == "__pycache__" for part in rel):
+            continue
+        try:
+            text = p.read_text(errors="replace")
+        except OSError:
+            continue
+        if "rospy" in text:
+            found.append(p)
+    return found
+
+
+def grade_folder(
+    folder: str | Path,
+    *,
+    ros: bool = False,
+    profile: str = "gazebo",
+    time_limit: float = TIME_LIMIT,
+    wall_limit: float = WALL_LIMIT,
+    outdir: str | Path | None = None,
+    **overrides: Any,
+) -> list[ScriptResult]:
+    """Grade every script of a folder (see :func:`find_scripts`), one after the other.
+
+    Parameters
+    ----------
+    folder : str or pathlib.Path
+        The folder of submissions.
+    ros : bool
+        Run against real ROS 1 (see :func:`grade_script`).
+    profile : str
+        Simulator profile.
+    time_limit : float
+        Simulated time limit of each script (s).
+    wall_limit : float
+        Wall-clock guard of each run (s).
+    outdir : str or pathlib.Path, optional
+        If given, each result's files go into ``outdir/<relative folder>/``.
+    **overrides
+        Profile options to change.
+
+    Returns
+    -------
+    list of ScriptResult
+        One per script, in :func:`find_scripts` order; :func:`folder_table` prints them.
+
+    Raises
+    ------
+    InputError
+        If the folder holds no script that uses rospy, or an option is bad.
+    """
+    root = Path(folder)
+    scripts = find_scripts(root)
+    if not scripts:
+        raise InputError(f"{root}: no Python script that uses rospy was found in this folder")
+    results = []
+    for s in scripts:
+        sub = None if outdir is None else Path(outdir) / s.parent.relative_to(root)
+        results.append(
+            grade_script(s, ros=ros, profile=profile, time_limit=time_limit,
+                         wall_limit=wall_limit, outdir=sub, **overrides)
+        )
+    return results
+
+
+def folder_table(results: list[ScriptResult], root: str | Path | None = None) -> str:
+    """Return a fixed-width table of several scripts' results.
+
+    Parameters
+    ----------
+    results : list of ScriptResult
+        From :func:`grade_folder`.
+    root : str or pathlib.Path, optional
+        Folder the script names are shown relative to.
+
+    Returns
+    -------
+    str
+        One row per script: vertices, time, status, exited, robot stopped, points.
+    """
+    def name(r: ScriptResult) -> str:
+        if root is not None:
+            try:
+                return str(r.script.relative_to(Path(root).resolve()))
+            except ValueError:
+                pass
+        return r.script.name
+
+    width = max([len(name(r)) for r in results] + [6])
+    head = (f"{'script':<{width}}  {'vertices':>8}  {'time (s)':>8}  {'status':<14}"
+            f"{'exited':<8}{'stopped':<9}{'points':>7}")
+    lines = [head, "-" * len(head)]
+    for r in results:
+        g = r.grade
+        lines.append(
+            f"{name(r):<{width}}  {f'{g.vertices_reached}/{len(g.vertices)}':>8}  "
+            f"{r.mission_time:>8.1f}  {r.status:<14}{'yes' if r.exited else 'no':<8}"
+            f"{'yes' if r.stopped else 'NO':<9}{g.score:>7.1f}"
+        )
+    lines.append("-" * len(head))
+    lines.append(f"{len(results)} script(s); points out of {results[0].grade.max_score:g} "
+                 "(the report's 40 % is graded by hand)" if results else "no scripts")
+    return "\n".join(lines)

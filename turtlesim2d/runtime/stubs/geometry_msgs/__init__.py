@@ -1,0 +1,1 @@
+"""Stand-in for the ROS message package ``geometry_msgs``: see :mod:`geometry_msgs.msg`."""

@@ -1,0 +1,95 @@
+"""Stand-in for ``rospy`` on a simulated clock, for turtlesim2d's in-process grading.
+
+What a ``closed_loop.py`` uses behaves as in rospy 1.16 with ``/use_sim_time``: nodes,
+Publisher/Subscriber with the real message classes, ``Rate``, ``sleep``, ``Time``,
+``Duration``, ``Timer``, ``spin``, ``wait_for_message``, ``is_shutdown``,
+``signal_shutdown``, ``on_shutdown``, the loggers and parameters. The topics ``odom``,
+``/cmd_vel``, ``/reset`` (and TurtleBot2's ``cmd_vel_mux/input/navi`` and
+``mobile_base/commands/reset_odometry``) connect to the simulated robot in :mod:`rospy._sim`.
+"""
+
+from rospy.core import (
+    DEBUG,
+    ERROR,
+    FATAL,
+    INFO,
+    WARN,
+    delete_param,
+    get_caller_id,
+    get_master,
+    get_name,
+    get_namespace,
+    get_node_uri,
+    get_param,
+    get_param_cached,
+    get_param_names,
+    get_published_topics,
+    get_ros_root,
+    has_param,
+    init_node,
+    is_shutdown,
+    logdebug,
+    logdebug_once,
+    logdebug_throttle,
+    logdebug_throttle_identical,
+    logerr,
+    logerr_once,
+    logerr_throttle,
+    logerr_throttle_identical,
+    logfatal,
+    logfatal_once,
+    logfatal_throttle,
+    logfatal_throttle_identical,
+    loginfo,
+    loginfo_once,
+    loginfo_throttle,
+    loginfo_throttle_identical,
+    logout,
+    logwarn,
+    logwarn_once,
+    logwarn_throttle,
+    logwarn_throttle_identical,
+    myargv,
+    on_shutdown,
+    remap_name,
+    resolve_name,
+    search_param,
+    set_param,
+    signal_shutdown,
+    spin,
+    wait_for_message,
+)
+from rospy.exceptions import (
+    ROSException,
+    ROSInitException,
+    ROSInternalException,
+    ROSInterruptException,
+    ROSSerializationException,
+    ROSTimeMovedBackwardsException,
+    TransportException,
+    TransportInitError,
+    TransportTerminated,
+)
+from rospy.msg import AnyMsg
+from rospy.rostime import Duration, Time, get_rostime, get_time
+from rospy.timer import Rate, Timer, TimerEvent, sleep
+from rospy.topics import Message, Publisher, SubscribeListener, Subscriber
+from std_msgs.msg import Header
+
+__all__ = [
+    "DEBUG", "ERROR", "FATAL", "INFO", "WARN", "AnyMsg", "Duration", "Header", "Message",
+    "Publisher", "ROSException", "ROSInitException", "ROSInternalException",
+    "ROSInterruptException", "ROSSerializationException", "ROSTimeMovedBackwardsException",
+    "Rate", "SubscribeListener", "Subscriber", "Time", "Timer", "TimerEvent",
+    "TransportException", "TransportInitError", "TransportTerminated", "delete_param",
+    "get_caller_id", "get_master", "get_name", "get_namespace", "get_node_uri", "get_param",
+    "get_param_cached", "get_param_names", "get_published_topics", "get_ros_root",
+    "get_rostime", "get_time", "has_param", "init_node", "is_shutdown", "logdebug",
+    "logdebug_once", "logdebug_throttle", "logdebug_throttle_identical", "logerr",
+    "logerr_once", "logerr_throttle", "logerr_throttle_identical", "logfatal",
+    "logfatal_once", "logfatal_throttle", "logfatal_throttle_identical", "loginfo",
+    "loginfo_once", "loginfo_throttle", "loginfo_throttle_identical", "logout", "logwarn",
+    "logwarn_once", "logwarn_throttle", "logwarn_throttle_identical", "myargv",
+    "on_shutdown", "remap_name", "resolve_name", "search_param", "set_param",
+    "signal_shutdown", "sleep", "spin", "wait_for_message",
+]  # fmt: skip

@@ -1,0 +1,426 @@
+"""The simulated world behind the rospy stand-in: one clock, the robot, the topics.
+
+Everything a script does through rospy lands here. The clock is the simulator's (integer
+nanoseconds); it moves only when the script waits for it (``Rate.sleep``, ``rospy.sleep``,
+``spin``, ``wait_for_message``, ``time.sleep``), or, for a loop that never waits, by
+:data:`NUDGE_NS` on each rospy call after :data:`BUSY_CALLS` calls in a row without a wait.
+Subscriber callbacks run in the waiting thread, one odometry message at a time at its
+stamp, as rospy's spinner thread would run them while the main thread sleeps. With several
+script threads the clock moves only when every thread waits; a thread that neither waits
+nor calls rospy for :data:`STALL_WALL` seconds of wall time is stepped over (counted in
+``stall_steps``: the only source of non-determinism).
+
+The runner (:mod:`turtlesim2d.runtime.child`) configures :data:`world` before the script
+starts and reads the robot's ground truth from it afterwards.
+"""
+
+import math
+import sys
+import threading
+import time
+import traceback
+
+from turtlesim2d.runtime.common import (
+    CMD_VEL_TOPICS,
+    ODOM_TOPICS,
+    RESET_TOPICS,
+    fill_odometry,
+)
+from turtlesim2d.runtime.common import normalize_topic as normalize
+
+NS = 1_000_000_000
+INF = math.inf
+
+#: rospy calls in a row without a wait before each further call moves the clock.
+BUSY_CALLS = 20
+#: How far the clock moves on such a call (ns).
+NUDGE_NS = 1_000_000
+#: Wall time a thread may run without waiting before the others are stepped over (s).
+STALL_WALL = 0.05
+#: Callback errors printed in full (later ones are only counted).
+MAX_PRINTED_ERRORS = 5
+
+
+class _Sub:
+    __slots__ = ("alive", "callback", "callback_args", "data_class", "errors", "topic")
+
+    def __init__(self, topic, data_class, callback, callback_args):
+        self.topic = topic
+        self.data_class = data_class
+        self.callback = callback
+        self.callback_args = callback_args
+        self.alive = True
+        self.errors = 0
+
+
+class World:
+    """The clock, the robot and the topic registry of one script run."""
+
+    def __init__(self):
+        self.lock = threading.RLock()
+        self.cond = threading.Condition(self.lock)
+        self.sim = None
+        self.offset_ns = 0
+        self.limit_ns = None
+        self.grace_ns = 10 * NS
+        self.initialized = False
+        self.node_name = None
+        self.in_shutdown = False
+        self.shutdown_flag = False
+        self.shutdown_reason = None
+        self.client_hooks = []
+        self.limit_hit = False
+        self.on_limit = None  # callback of the runner: snapshot the ground truth
+        self.on_kill = None  # callback of the runner: report and exit
+        self.internal = set()  # idents of the runner's own threads
+        self.sleepers = {}
+        self.busy = {}
+        self.delivering = None  # ident of the thread running callbacks
+        self.pending = []
+        self.subs = []
+        self.timers = []
+        self.params = {}
+        self.seq = 0
+        self.last_progress = 0.0
+        # what the script did, for the report
+        self.published = {}  # topic -> [type, count]
+        self.subscribed = {}  # topic -> type
+        self.commands = 0
+        self.resets = 0
+        self.last_command = (0.0, 0.0)
+        self.first_command_ns = None
+        self.bad_commands = []
+        self.callback_errors = 0
+        self.callback_error_text = None
+        self.dead_callbacks = []
+        self.nudges = 0
+        self.stall_steps = 0
+        self.sleeps = 0
+        self.events = []
+        self._odom_class = None
+        self._time_class = None
+
+    # -- set-up by the runner -------------------------------------------------------
+    def configure(self, sim, *, offset_ns, limit_ns, grace_ns):
+        """Attach the simulator and the time limit (sim time, ns)."""
+        self.sim = sim
+        self.offset_ns = int(offset_ns)
+        self.limit_ns = None if limit_ns is None else int(limit_ns)
+        self.grace_ns = int(grace_ns)
+
+    @property
+    def now_ns(self):
+        """Simulated time since the script started (ns)."""
+        return self.sim.time_ns
+
+    def ros_now_ns(self):
+        """ROS time (ns): simulated time plus the clock's start offset."""
+        return self.sim.time_ns + self.offset_ns
+
+    def note(self, text):
+        """Record an event for the report (first few of each kind)."""
+        if len(self.events) < 50:
+            self.events.append(f"t={self.now_ns / NS:.2f} s: {text}")
+
+    # -- time -------------------------------------------------------------------------
+    def touch(self):
+        """Count a rospy call; a loop that never waits moves the clock on by a nudge."""
+        me = threading.get_ident()
+        if self.delivering == me or me in self.internal:
+            return
+        self.last_progress = time.monotonic()
+        with self.lock:
+            n = self.busy.get(me, 0) + 1
+            self.busy[me] = n
+            if n > BUSY_CALLS or self.in_shutdown:
+                self.nudges += 1
+                self.sleep_until(self.now_ns + NUDGE_NS, interruptible=False, busy=True)
+
+    def sleep_seconds(self, seconds, *, interruptible):
+        """Wait ``seconds`` of simulated time (negative: no wait)."""
+        try:
+            seconds = float(seconds)
+        except (TypeError, ValueError):
+            raise TypeError(
+                f"sleep length must be a number, not {type(seconds).__name__}"
+            ) from None
+        if not seconds > 0 or seconds == INF:
+            if seconds == INF:
+                return self.sleep_until(INF, interruptible=interruptible)
+            return self.sleep_until(self.now_ns, interruptible=interruptible)
+        return self.sleep_until(self.now_ns + round(seconds * NS), interruptible=interruptible)
+
+    def sleep_until(self, wake_ns, *, interruptible=True, predicate=None, busy=False):
+        """Block the calling thread until sim time ``wake_ns``, moving the clock meanwhile.
+
+        Returns ``"time"``, ``"shutdown"`` (only if ``interruptible``) or ``"predicate"``.
+        """
+        me = threading.get_ident()
+        with self.lock:
+            if not busy:
+                self.busy[me] = 0
+                self.sleeps += 1
+            prev = self.sleepers.get(me)
+            self.sleepers[me] = wake_ns
+            self.cond.notify_all()
+            try:
+                while True:
+                    if interruptible and self.shutdown_flag:
+                        return "shutdown"
+                    if predicate is not None and predicate():
+                        return "predicate"
+                    if self.now_ns >= wake_ns:
+                        return "time"
+                    if self._others_running(me):
+                        if self.cond.wait(STALL_WALL) or not self._others_running(me):
+                            continue
+                        self.stall_steps += 1
+                    self._step()
+                    self.cond.notify_all()
+            finally:
+                if prev is None:
+                    self.sleepers.pop(me, None)
+                else:
+                    self.sleepers[me] = prev
+
+    def _others_running(self, me):
+        for t in threading.enumerate():
+            ident = t.ident
+            if ident == me or ident in self.internal or ident is None:
+                continue
+            if ident not in self.sleepers and t.is_alive():
+                return True
+        return False
+
+    def _step(self):
+        """Move the clock to the next event: an odometry update, a timer, a wake-up, the limit."""
+        sim = self.sim
+        self.last_progress = time.monotonic()
+        target = min(self.sleepers.values(), default=INF)
+        nxt = sim._next_update_ns
+        if nxt < target:
+            target = nxt
+        for timer in self.timers:
+            if timer.next_ns < target:
+                target = timer.next_ns
+        limit = self.limit_ns
+        if limit is not None:
+            if not self.limit_hit and limit < target:
+                target = limit
+            elif self.limit_hit and limit + self.grace_ns < target:
+                target = limit + self.grace_ns
+        target = max(int(target), sim.time_ns)
+        messages = sim.advance_to(target)
+        for odom in messages:
+            self._deliver(odom)
+        if self.timers:
+            self._fire_timers()
+        if limit is not None:
+            if not self.limit_hit and sim.time_ns >= limit:
+                self._time_limit()
+            elif self.limit_hit and sim.time_ns >= limit + self.grace_ns:
+                self._kill("it was still running 10 s (simulated) after the shutdown at the limit")
+
+    # -- the time limit ---------------------------------------------------------------
+    def _time_limit(self):
+        self.limit_hit = True
+        self.note("time limit reached: shutting the script down as rospy does on SIGINT")
+        if self.on_limit is not None:
+            self.on_limit()
+        if not self.initialized:
+            # No rospy signal handler: SIGINT raises KeyboardInterrupt in the script.
+            raise KeyboardInterrupt
+        self.signal_shutdown("signal-2")
+
+    def _kill(self, why):
+        if self.on_kill is not None:
+            self.on_kill(why)
+
+    # -- shutdown ---------------------------------------------------------------------
+    def signal_shutdown(self, reason):
+        """Rospy's signal_shutdown: client hooks first (still not shut down), then the flag."""
+        with self.lock:
+            if self.shutdown_flag or self.in_shutdown:
+                return
+            self.in_shutdown = True
+            self.shutdown_reason = reason
+            hooks, self.client_hooks = self.client_hooks, []
+            for h in hooks:
+                try:
+                    h()
+                except Exception:
+                    traceback.print_exc()
+            self.shutdown_flag = True
+            self.note(f"rospy shut down ({reason})")
+            self.cond.notify_all()
+
+    def add_shutdown_hook(self, h):
+        """Register ``h`` (rospy.on_shutdown): run ``h()`` at shutdown (at once if past it)."""
+        if not callable(h):
+            raise TypeError(
+                f"shutdown hook [{h}] must be a function or callable object: {type(h)}"
+            )
+        if self.shutdown_flag:
+            h()
+            return
+        self.client_hooks.append(h)
+
+    # -- topics -----------------------------------------------------------------------
+    def subscribe(self, topic, data_class, callback, callback_args):
+        """Register a subscriber; only ``odom`` (nav_msgs/Odometry) carries messages."""
+        sub = _Sub(normalize(topic), data_class, callback, callback_args)
+        with self.lock:
+            self.subs.append(sub)
+            self.subscribed.setdefault(sub.topic, data_class._type)
+        return sub
+
+    def unsubscribe(self, sub):
+        """Remove a subscriber."""
+        with self.lock:
+            sub.alive = False
+            if sub in self.subs:
+                self.subs.remove(sub)
+
+    def connections(self, topic, publisher):
+        """Return the number of connections the simulator has on ``topic`` (0 or 1)."""
+        t = normalize(topic)
+        if publisher:
+            return int(t in CMD_VEL_TOPICS or t in RESET_TOPICS)
+        return int(t in ODOM_TOPICS)
+
+    def publish(self, topic, data_class, msg):
+        """Take a message the script published: ``cmd_vel`` and ``reset`` reach the robot."""
+        self.touch()
+        t = normalize(topic)
+        with self.lock:
+            if self.shutdown_flag:
+                return
+            entry = self.published.setdefault(t, [data_class._type, 0])
+            entry[1] += 1
+            if t in CMD_VEL_TOPICS and data_class._type == "geometry_msgs/Twist":
+                try:
+                    v, w = float(msg.linear.x), float(msg.angular.z)
+                    for name in ("x", "y", "z"):
+                        float(getattr(msg.linear, name))
+                        float(getattr(msg.angular, name))
+                except (TypeError, ValueError, AttributeError) as exc:
+                    from rospy.exceptions import ROSSerializationException
+
+                    raise ROSSerializationException(
+                        f"field linear/angular of geometry_msgs/Twist must be float64: {exc}"
+                    ) from None
+                if not (math.isfinite(v) and math.isfinite(w)):
+                    if len(self.bad_commands) < 5:
+                        self.bad_commands.append((self.now_ns / NS, v, w))
+                    self.note(f"cmd_vel with a non-finite value ({v}, {w}) ignored")
+                    return
+                self.sim.command(v, w)
+                self.commands += 1
+                self.last_command = (v, w)
+                if self.first_command_ns is None:
+                    self.first_command_ns = self.now_ns
+            elif t in RESET_TOPICS and data_class._type == "std_msgs/Empty":
+                self.sim.reset()
+                self.resets += 1
+
+    # -- odometry to the script ----------------------------------------------------------
+    def _make_odometry(self, odom):
+        if self._odom_class is None:
+            from nav_msgs.msg import Odometry
+            from rospy.rostime import Time
+
+            self._odom_class, self._time_class = Odometry, Time
+        self.seq += 1
+        return fill_odometry(
+            self._odom_class(), odom, seq=self.seq, offset_ns=self.offset_ns,
+            time_class=self._time_class,
+        )
+
+    def _deliver(self, odom):
+        targets = [
+            s for s in self.subs
+            if s.alive and s.topic in ODOM_TOPICS and s.data_class._type == "nav_msgs/Odometry"
+        ]
+        if not targets:
+            return
+        msg = self._make_odometry(odom)
+        me = threading.get_ident()
+        if self.delivering is not None:
+            self.pending.append((msg, targets))
+            return
+        self.delivering = me
+        try:
+            queue = [(msg, targets)]
+            while queue:
+                m, subs = queue.pop(0)
+                for s in subs:
+                    if s.alive and s.callback is not None:
+                        self._invoke(s, m)
+                queue.extend(self.pending)
+                self.pending.clear()
+        finally:
+            self.delivering = None
+
+    def _invoke(self, sub, msg):
+        try:
+            if sub.callback_args is not None:
+                sub.callback(msg, sub.callback_args)
+            else:
+                sub.callback(msg)
+        except SystemExit:
+            # rospy runs callbacks in a receive thread: sys.exit() there ends that thread
+            # only, so no more messages reach this subscriber.
+            sub.alive = False
+            self.dead_callbacks.append(getattr(sub.callback, "__qualname__", str(sub.callback)))
+            self.note(f"sys.exit() in the callback {sub.callback}: its thread ended, "
+                      "it receives no more messages (as in rospy)")
+        except Exception:
+            sub.errors += 1
+            self.callback_errors += 1
+            text = traceback.format_exc()
+            if self.callback_error_text is None:
+                self.callback_error_text = text
+            if not self.shutdown_flag and self.callback_errors <= MAX_PRINTED_ERRORS:
+                sys.stderr.write(
+                    f"[ERROR] [{self.ros_now_ns() / NS:.6f}]: bad callback: {sub.callback}\n{text}"
+                )
+                if self.callback_errors == MAX_PRINTED_ERRORS:
+                    sys.stderr.write("[turtlesim2d] further callback errors are counted only\n")
+
+    # -- timers -----------------------------------------------------------------------
+    def add_timer(self, timer):
+        """Register a rospy.Timer (fired in the thread that moves the clock)."""
+        with self.lock:
+            self.timers.append(timer)
+            self.cond.notify_all()
+
+    def remove_timer(self, timer):
+        """Unregister a rospy.Timer."""
+        with self.lock:
+            if timer in self.timers:
+                self.timers.remove(timer)
+
+    def _fire_timers(self):
+        now = self.now_ns
+        for timer in list(self.timers):
+            if timer.next_ns <= now:
+                if self.delivering is not None:
+                    continue
+                self.delivering = threading.get_ident()
+                try:
+                    timer._fire(now)
+                except Exception:
+                    self.callback_errors += 1
+                    text = traceback.format_exc()
+                    if self.callback_error_text is None:
+                        self.callback_error_text = text
+                    if self.callback_errors <= MAX_PRINTED_ERRORS:
+                        sys.stderr.write(
+                            f"[ERROR]: Timer callback {timer._callback} raised\n{text}"
+                        )
+                finally:
+                    self.delivering = None
+
+
+#: The one world of this process.
+world = World()
