@@ -189,7 +189,18 @@ class _Runner:
 
         assert Path(rospy.__file__).resolve().parent.parent == Path(stubs), rospy.__file__
         world = self.world = _sim.world
-        self.sim = Burger(cfg["profile"], **cfg.get("overrides", {}))
+        faults = cfg.get("faults")
+        if faults:  # turtlesim2d.faults.Faults.to_dict(), e.g. seeded odometry noise
+            from turtlesim2d.faults import Faults, FaultyBurger, SlipEpisode
+
+            faults = dict(faults)
+            if faults.get("slip"):
+                faults["slip"] = SlipEpisode(**faults["slip"])
+            self.sim = FaultyBurger(
+                cfg["profile"], faults=Faults(**faults), **cfg.get("overrides", {})
+            )
+        else:
+            self.sim = Burger(cfg["profile"], **cfg.get("overrides", {}))
         limit = cfg.get("time_limit")
         world.configure(
             self.sim,

@@ -525,6 +525,7 @@ def grade_script(
     time_limit: float = TIME_LIMIT,
     wall_limit: float = WALL_LIMIT,
     outdir: str | Path | None = None,
+    faults: Any = None,
     **overrides: Any,
 ) -> ScriptResult:
     """Run a student's script unmodified against the simulated robot and grade it.
@@ -546,6 +547,8 @@ def grade_script(
         Wall-clock seconds after which the run is stopped whatever the script does.
     outdir : str or pathlib.Path, optional
         If given, :meth:`ScriptResult.save` writes the files there.
+    faults : turtlesim2d.faults.Faults, optional
+        Faults the simulated robot suffers (e.g. seeded odometry noise); in-process only.
     **overrides
         Profile options to change (see :func:`turtlesim2d.model.get_profile`).
 
@@ -568,6 +571,14 @@ def grade_script(
     for name, value in (("time_limit", time_limit), ("wall_limit", wall_limit)):
         if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
             raise InputError(f"{name} must be a positive number of seconds, got {value!r}")
+    if faults is not None:
+        from turtlesim2d.faults import Faults
+
+        if not isinstance(faults, Faults):
+            raise InputError(f"faults must be a turtlesim2d.faults.Faults, not {faults!r}")
+        if ros:
+            raise InputError("faults are simulated in-process only: leave out ros=True")
+        faults = None if faults.is_nominal else faults.to_dict()
     if ros:
         from turtlesim2d.runtime.ros import run_ros
 
@@ -575,7 +586,7 @@ def grade_script(
                       wall_limit=float(wall_limit), overrides=overrides)
     else:
         raw = run_inprocess(script, profile=profile, time_limit=float(time_limit),
-                            wall_limit=float(wall_limit), overrides=overrides)
+                            wall_limit=float(wall_limit), overrides=overrides, faults=faults)
     result = build_result(raw, script, profile, float(time_limit))
     if outdir is not None:
         result.save(outdir)

@@ -182,6 +182,7 @@ def run_inprocess(
     wall_limit: float,
     overrides: dict[str, Any] | None = None,
     python: str | None = None,
+    faults: dict[str, Any] | None = None,
 ) -> RawRun:
     """Run ``script`` once against the stand-in rospy and the simulator, in a subprocess.
 
@@ -199,6 +200,9 @@ def run_inprocess(
         Profile options to change (see :func:`turtlesim2d.model.get_profile`).
     python : str, optional
         Interpreter for the child (default: the one running the kit).
+    faults : dict, optional
+        :meth:`turtlesim2d.faults.Faults.to_dict` of the faults the robot suffers (the
+        child then simulates a :class:`~turtlesim2d.faults.FaultyBurger`).
 
     Returns
     -------
@@ -217,6 +221,7 @@ def run_inprocess(
             "workdir": str(workdir),
             "profile": profile,
             "overrides": overrides or {},
+            "faults": faults,
             "time_limit": time_limit,
             "wall_limit": wall_limit,
         }
