@@ -2,6 +2,7 @@
 
 import json
 import math
+from pathlib import Path
 
 import matplotlib
 import numpy as np
@@ -21,6 +22,7 @@ from turtlesim2d.robust import (
     plot_robustness,
     robust_mission,
     robust_run,
+    robust_script,
     robustness_table,
 )
 from turtlesim2d.trajectory import Trajectory
@@ -300,3 +302,54 @@ def test_an_empty_result_is_refused():
 def test_margin_is_tolerance_minus_the_worst_distance(robust):
     worst = max(s.worst_distance for s in robust.vertices)
     assert math.isclose(robust.margin, TOLERANCE - worst)
+
+
+# -- student scripts -------------------------------------------------------------------------
+
+SCRIPTS = Path(__file__).parent / "scripts"
+
+
+@pytest.fixture(scope="module")
+def fragile_script():
+    return robust_script(SCRIPTS / "robust_fast_late_brake.py")
+
+
+def test_a_script_that_drives_fast_and_brakes_late_is_flagged_fragile(fragile_script):
+    r = fragile_script
+    assert r.grade.vertices_reached == 4 and not r.robust
+    assert r.summary.startswith(f"fragile: 4/4 under {len(r.agreeing)} of 12; [4,4] is missed")
+    spread = r.vertices[1]
+    assert spread.passed < 12 and spread.worst_distance > TOLERANCE
+    assert spread.worst_variant.describe() in r.summary
+    assert f"{spread.worst_distance:.2f} m" in r.summary
+    missing = [x for x in r.results if not x.grade.vertices[1].reached]
+    assert spread.worst_variant in [x.variant for x in missing]
+    d = r.to_dict()
+    assert d["vertices"][1]["worst_variant"] == spread.worst_variant.name
+    assert d["subject"].endswith("robust_fast_late_brake.py")
+
+
+def test_a_two_minute_script_with_margin_is_robust():
+    r = robust_script(SCRIPTS / "robust_slow_margin.py")
+    assert r.summary == "4/4 under 12 of 12 variants"
+    assert 100 < r.grade.mission_time < 150  # the seed's "about two minutes"
+    assert all(s.worst_distance < 0.06 for s in r.vertices)
+
+
+def test_the_script_ensemble_is_deterministic_for_a_seed():
+    noisy = ensemble(4)[-2:]
+    a = robust_script(SCRIPTS / "robust_fast_late_brake.py", variants=noisy)
+    b = robust_script(SCRIPTS / "robust_fast_late_brake.py", variants=noisy, workers=1)
+    assert json.dumps(a.to_dict()) == json.dumps(b.to_dict())
+    # and the noise reaches the script: its runs differ from the noiseless nominal one
+    nominal = robust_script(SCRIPTS / "robust_fast_late_brake.py", variants=[Variant()])
+    distances = [v["min_distances"] for v in a.to_dict()["variants"]]
+    assert nominal.to_dict()["variants"][0]["min_distances"] not in distances
+
+
+def test_robust_script_refuses_what_it_sets_itself(tmp_path):
+    with pytest.raises(InputError, match="no such script"):
+        robust_script(tmp_path / "missing.py")
+    for option in ("profile", "traction_limit", "faults", "ros"):
+        with pytest.raises(InputError, match=option):
+            robust_script(SCRIPTS / "robust_slow_margin.py", **{option: None})

@@ -46,7 +46,7 @@ import os
 import textwrap
 import time
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -795,23 +795,26 @@ class _RunTask:
 
 @dataclass(frozen=True)
 class _ScriptTask:
-    """Run a student's script in-process under one variant (in a worker process)."""
+    """Run a student's script under one variant with :func:`turtlesim2d.runtime.grade_script`.
+
+    Each run is already its own subprocess, so threads are enough to run two at once.
+    """
 
     path: str
     options: tuple[tuple[str, Any], ...]
     keep_trajectory: bool
 
     def __call__(self, variant: Variant) -> VariantResult:
-        from turtlesim2d import runtime
+        from turtlesim2d.runtime import grade_script
 
-        report = runtime.grade_script(
-            self.path, robot=lambda: variant.robot(), **dict(self.options)
+        result = grade_script(
+            self.path,
+            profile="gazebo",
+            faults=variant.faults,
+            **variant.options,
+            **dict(self.options),
         )
-        grade = getattr(report, "grade", report)
-        if callable(grade):
-            grade = grade()
-        trajectory = getattr(report, "trajectory", None) if self.keep_trajectory else None
-        return VariantResult(variant, grade, trajectory)
+        return VariantResult(variant, result.grade, result.truth if self.keep_trajectory else None)
 
 
 def _context() -> multiprocessing.context.BaseContext:
@@ -836,6 +839,7 @@ def _run_ensemble(
     *,
     workers: int,
     subject: str,
+    threads: bool = False,
 ) -> Robustness:
     start = time.perf_counter()
     if variants is None:
@@ -849,9 +853,11 @@ def _run_ensemble(
                 raise InputError(f"variants must be turtlesim2d.robust.Variant, not {v!r}")
     if workers <= 1:
         results = [task(v) for v in chosen]
+    elif threads:
+        # map() returns the results in the ensemble's order whatever finishes first.
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            results = list(pool.map(task, chosen))
     else:
-        # Interleave the variants over the workers so each gets a mix of slow and fast ones;
-        # the results come back in the ensemble's order whatever finishes first.
         with ProcessPoolExecutor(max_workers=workers, mp_context=_context()) as pool:
             results = list(pool.map(task, chosen))
     return Robustness(
@@ -1022,9 +1028,10 @@ def robust_script(
 ) -> Robustness:
     """Run a student's unmodified ``closed_loop.py`` under every variant and grade each run.
 
-    Each run goes through :func:`turtlesim2d.runtime.grade_script` with the variant's robot;
-    the runs are spread over worker processes (both cores by default), which also keeps one
-    run's module state out of the next.
+    Each run goes through :func:`turtlesim2d.runtime.grade_script` (its own subprocess, so
+    no run's module state leaks into the next) with the variant's profile options and noise;
+    ``workers`` runs go at once (both cores by default). A two-minute mission takes about
+    0.6 s a run, so the default ensemble takes about 4 s on two cores.
 
     Parameters
     ----------
@@ -1037,12 +1044,13 @@ def robust_script(
     variants : sequence of Variant, optional
         Variants to use instead of :func:`ensemble`.
     workers : int, optional
-        Worker processes; by default as many as there are cores, at most 2 (the kit's
-        machine) and at most one per variant.
+        Runs at once; by default as many as there are cores, at most 2 (the kit's machine)
+        and at most one per variant.
     keep_trajectories : bool, optional
-        Keep each run's ground truth (off by default: it must travel back from the workers).
+        Keep each run's ground truth (for :func:`plot_robustness`; off by default).
     **options
-        Passed to :func:`turtlesim2d.runtime.grade_script` (e.g. its time limit).
+        Passed to :func:`turtlesim2d.runtime.grade_script` (``time_limit``,
+        ``wall_limit``).
 
     Returns
     -------
@@ -1056,17 +1064,21 @@ def robust_script(
     """
     p = Path(path)
     if not p.is_file():
-        raise InputError(f"{p}: no such script")
-    for bad in ("robot", "profile"):
-        if bad in options:
-            raise InputError(f"robust_script sets {bad!r} itself, from each variant")
+        raise InputError(f"{p}: no such script; give the path of the student's closed_loop.py")
+    fixed = {"profile", "faults", "ros", "outdir", *Variant().options}
+    for bad in sorted(fixed & set(options)):
+        raise InputError(
+            f"robust_script sets {bad!r} itself from each variant (in-process, gazebo profile)"
+        )
     seed = _whole("seed", seed)
     if variants is None:
         variants = ensemble(seed, noise_draws=noise_draws)
     task = _ScriptTask(str(p.resolve()), tuple(sorted(options.items())), keep_trajectories)
     n = len(variants)
     default = min(2, os.cpu_count() or 1)
-    out = _run_ensemble(task, variants, seed, workers=_workers(workers, n, default), subject=str(p))
+    out = _run_ensemble(
+        task, variants, seed, workers=_workers(workers, n, default), subject=str(p), threads=True
+    )
     return _with_seed(out, seed)
 
 
