@@ -9,8 +9,8 @@ runs the same gains (or the same student script) under a small ensemble of such
 rubric, and reports the nominal verdict together with its robustness::
 
     4/4 under 12 of 12 variants
-    fragile: 4/4 under 7 of 12; [4,4] is missed by up to 5.51 m when the wheels slip more
-    (traction 0.78 m/s^2)
+    fragile: 4/4 under 10 of 12; [4,4] is missed by up to 0.18 m when the wheels do not slip
+    (1 of 12); also [0,4] missed under 2, [0,0] missed under 2, on time under 10 of 12
 
 The default ensemble (:func:`ensemble`, 12 variants; each option's source is in
 ``docs/model-variants.md``):
