@@ -84,7 +84,7 @@ def test_metrics_table_rows_per_gain_set(built):
     assert bad.timed_out and bad.score < 20
     table = (out / "metrics.md").read_text(encoding="utf-8")
     assert table.count("\n") == 2 + len(rows)
-    assert "timed out" in table and "60/60" in table
+    assert "240.0 ✗" in table and "60/60" in table
     with (out / "metrics.csv").open(encoding="utf-8") as fh:
         csv_rows = list(csv.DictReader(fh))
     assert len(csv_rows) == len(rows)

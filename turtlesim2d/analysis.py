@@ -680,7 +680,7 @@ def plot_root_locus(
     ct = _control()
     if ax is None:
         _, ax = plt.subplots(figsize=(5.5, 5.0))
-    gains = np.linspace(0.0, float(kp_max), 400)
+    gains = np.linspace(0.0, float(kp_max), 1500)
     ct.root_locus_plot(kp_locus_system(kd, T), gains=gains, ax=ax, title=None)
     for line in ax.get_lines():  # python-control labels its branches "sys[0]"
         line.set_label("_nolegend_")
@@ -690,7 +690,7 @@ def plot_root_locus(
     ax.plot(np.cos(theta), np.sin(theta), color="0.5", lw=0.8, ls="--")
     for kp in mark:
         poles = closed_loop_poles(kp, kd, T)
-        ax.plot(poles.real, poles.imag, "o", ms=7, mfc="none", label=f"Kp = {kp:g}")
+        ax.plot(poles.real, poles.imag, "s", ms=7, mfc="none", label=f"Kp = {kp:g}")
     ax.set_aspect("equal")
     ax.set_xlim(-1.6, 1.3)
     ax.set_ylim(-1.3, 1.3)

@@ -49,13 +49,16 @@ __all__ = [
     "GAIN_SETS",
     "Metrics",
     "TypstPDFExporter",
+    "analysis_markdown",
     "animate",
     "build_figures",
     "export_pdf",
     "figure_commands",
     "figure_gain_comparison",
     "figure_heading_error",
+    "figure_stability_region",
     "figure_trajectory",
+    "figures_dir",
     "heading_overshoot",
     "markdown_to_pdf",
     "metrics",
@@ -71,7 +74,30 @@ __all__ = [
 GAIN_SETS: tuple[tuple[float, float], ...] = ((0.5, 0.0), (2.0, 0.5), (8.0, 2.0), (12.0, 4.0))
 
 #: The figure files :func:`build_figures` writes (stems; each as .png and .pdf).
-FIGURE_NAMES: tuple[str, ...] = ("trajectory", "gains_trajectories", "heading_error", "commands")
+FIGURE_NAMES: tuple[str, ...] = (
+    "trajectory",
+    "gains_trajectories",
+    "heading_error",
+    "commands",
+    "stability_region",
+)
+
+
+def figures_dir() -> Path:
+    """Return the kit's ``figures/`` folder as seen from the working directory.
+
+    A notebook's kernel runs in ``notebooks/``, so there it is ``../figures``; anywhere else
+    ``./figures``.
+
+    Returns
+    -------
+    Path
+        The folder (not created).
+    """
+    cwd = Path.cwd()
+    if cwd.name == "notebooks" and (cwd.parent / "figures").is_dir():
+        return cwd.parent / "figures"
+    return cwd / "figures"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -293,26 +319,35 @@ def metrics_markdown(rows: Sequence[Metrics]) -> str:
     Returns
     -------
     str
-        A table: gains, time, each vertex's error, overshoot, deviation, score.
+        A table: gains, time, each vertex's error, overshoot, deviation, score. A ✗ marks a
+        vertex missed (outside the 0.1 m tolerance) or a run that hit the time limit; a profile
+        column appears only when the rows mix profiles.
     """
     if not rows:
         raise InputError("no metrics to tabulate: run at least one mission")
     n = max(len(r.vertex_errors) for r in rows)
+    with_profile = len({r.profile for r in rows}) > 1
     head = (
-        ["Kp", "Kd", "profile", "time (s)"]
+        ["Kp", "Kd"]
+        + (["profile"] if with_profile else [])
+        + ["time (s)"]
         + [f"vertex {k} (m)" for k in range(1, n + 1)]
-        + ["overshoot (°)", "max deviation (m)", "score"]
+        + ["overshoot (°)", "deviation (m)", "score"]
     )
-    align = ["---:"] * 2 + [":---"] + ["---:"] * (len(head) - 3)
+    align = ["---:"] * len(head)
+    if with_profile:
+        align[2] = ":---"
     lines = ["| " + " | ".join(head) + " |", "|" + "|".join(align) + "|"]
     for r in rows:
-        time = f"{r.mission_time:.1f}" + (" (timed out)" if r.timed_out else "")
+        time = f"{r.mission_time:.1f}" + (" ✗" if r.timed_out else "")
         errs = []
         for err in r.vertex_errors:
             mark = "" if math.isfinite(err) and err < TOLERANCE else " ✗"
             errs.append(_fmt_m(err) + mark)
         cells = (
-            [f"{r.kp:g}", f"{r.kd:g}", r.profile, time]
+            [f"{r.kp:g}", f"{r.kd:g}"]
+            + ([r.profile] if with_profile else [])
+            + [time]
             + errs
             + [""] * (n - len(errs))
             + [
@@ -323,6 +358,63 @@ def metrics_markdown(rows: Sequence[Metrics]) -> str:
         )
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def analysis_markdown(gain_sets: Iterable[tuple[float, float]] = GAIN_SETS) -> str:
+    """Return the linear-loop analysis of each gain set as a Markdown table.
+
+    Parameters
+    ----------
+    gain_sets : iterable of (Kp, Kd)
+        Gain sets.
+
+    Returns
+    -------
+    str
+        Per gain set: the closed-loop poles, the largest pole magnitude, stable or not (Jury),
+        the true gain margin and the phase margin (:func:`turtlesim2d.analysis.margins`).
+    """
+    from turtlesim2d import analysis as an
+
+    lines = [
+        "| Kp | Kd | poles | max \\|z\\| | stable | gain margin | phase margin (°) |",
+        "|---:|---:|:---|---:|:---|---:|---:|",
+    ]
+    for kp, kd in gain_sets:
+        poles = an.closed_loop_poles(kp, kd)
+        text = ", ".join(
+            f"{z.real:.3f} ± {abs(z.imag):.3f}j" if abs(z.imag) > 1e-12 else f"{z.real:.3f}"
+            for z in (poles[:1] if abs(poles[0].imag) > 1e-12 else poles)
+        )
+        stable = bool(an.is_stable(kp, kd))
+        m = an.margins(kp, kd)
+        gm = f"{m.gain_margin:.3f}" if math.isfinite(m.gain_margin) else "∞"
+        pm = f"{m.phase_margin:.1f}" if stable and math.isfinite(m.phase_margin) else "–"
+        lines.append(
+            f"| {kp:g} | {kd:g} | {text} | {an.spectral_radius(kp, kd):.3f} | "
+            f"{'yes' if stable else 'no'} | {gm} | {pm} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def figure_stability_region(gain_sets: Iterable[tuple[float, float]] = GAIN_SETS) -> Figure:
+    """Return the (Kp, Kd) stability region of the 10 Hz loop with the gain sets marked.
+
+    Parameters
+    ----------
+    gain_sets : iterable of (Kp, Kd)
+        Gain sets to mark.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        :func:`turtlesim2d.analysis.plot_stability_region` on a figure of its own.
+    """
+    from turtlesim2d.analysis import plot_stability_region
+
+    fig = _figure(figsize=(6.5, 4.5))
+    plot_stability_region(mark=tuple(gain_sets), ax=fig.add_subplot())
+    return fig
 
 
 def write_metrics_csv(rows: Sequence[Metrics], path: str | Path) -> Path:
@@ -656,6 +748,7 @@ def build_figures(
         "gains_trajectories": figure_gain_comparison(results),
         "heading_error": figure_heading_error(results),
         "commands": figure_commands(main),
+        "stability_region": figure_stability_region(gain_sets),
     }
     files: list[Path] = []
     for name, fig in figures.items():
@@ -762,7 +855,10 @@ def markdown_to_pdf(
             target.parent.mkdir(parents=True, exist_ok=True)
             target.write_bytes(data)
         markdown = _local_images(markdown, [tmpdir, *map(Path, search_path)], tmpdir)
-        args = ["--standalone", "-V", f"papersize={papersize}", "-V", f"fontsize={fontsize}"]
+        # --columns: wide pipe tables keep their natural column widths instead of wrapping
+        # every header by the dash counts of the separator line.
+        args = ["--standalone", "--columns=10000", "-V", f"papersize={papersize}",
+                "-V", f"fontsize={fontsize}"]
         if title:
             args += ["-M", f"title={title}"]
         try:
