@@ -14,6 +14,9 @@ $(STAMP): environment.txt pyproject.toml
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -r environment.txt
 	$(BIN)/python -m pip install --quiet --no-deps -e .
+# Optional jsonschema helper pulled in by jupyter-events: ~2.4 s at every pytest or
+# nbconvert start, and nothing here needs it.
+	$(BIN)/python -m pip uninstall --quiet -y rfc3987-syntax
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -22,6 +25,16 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest
 	$(BIN)/ruff check turtlesim2d tests $(wildcard benchmarks)
+
+# The notebooks in JupyterLab, served from the kit's folder (so ../figures resolves).
+lab: $(STAMP)
+	$(BIN)/jupyter lab notebooks/01_angle_wrapping.ipynb
+
+# Every report figure into figures/, then notebooks/05_report.ipynb run and exported to
+# ros4_report.pdf here (pip only: nbconvert -> pandoc -> Typst).
+report: $(STAMP)
+	$(BIN)/python -m turtlesim2d.report figures --out figures
+	$(BIN)/python -m turtlesim2d.report pdf notebooks/05_report.ipynb --execute -o ros4_report.pdf
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
