@@ -52,7 +52,7 @@ def test_saved_figures_are_reproducible(built, tmp_path):
     report.save_figure(report.figure_trajectory(result["main"]), "again", tmp_path)
     for ext in ("png", "pdf"):
         again = (tmp_path / f"again.{ext}").read_bytes()
-        assert again == (out / f"trajectory.{ext}").read_bytes(), ext
+        assert again == (out / f"square_trajectory.{ext}").read_bytes(), ext
 
 
 def test_animation_is_a_gif_of_the_drive(built):

@@ -75,7 +75,7 @@ GAIN_SETS: tuple[tuple[float, float], ...] = ((0.5, 0.0), (2.0, 0.5), (8.0, 2.0)
 
 #: The figure files :func:`build_figures` writes (stems; each as .png and .pdf).
 FIGURE_NAMES: tuple[str, ...] = (
-    "trajectory",
+    "square_trajectory",
     "gains_trajectories",
     "heading_error",
     "commands",
@@ -744,7 +744,7 @@ def build_figures(
     rows = metrics(results)
     table = metrics_markdown(rows)
     figures = {
-        "trajectory": figure_trajectory(main),
+        "square_trajectory": figure_trajectory(main),
         "gains_trajectories": figure_gain_comparison(results),
         "heading_error": figure_heading_error(results),
         "commands": figure_commands(main),

@@ -1,8 +1,11 @@
 """The square with gain sliders: an ipywidgets app that re-runs the mission on every change.
 
->>> from turtlesim2d.widgets import SquareApp
->>> app = SquareApp()          # doctest: +SKIP
->>> app                        # doctest: +SKIP  (in a notebook: sliders, plot and grade)
+In a notebook cell::
+
+    from turtlesim2d.widgets import SquareApp
+
+    app = SquareApp(kp=2.0, kd=0.5)
+    app          # the sliders, the figure and the grade
 
 Sliders for Kp, Kd and the distance gain kv, and a profile menu, all with
 ``continuous_update=False``: letting go of a slider re-runs the square (about 10 ms) and
