@@ -193,7 +193,9 @@ _EXC_LINE = re.compile(
 )
 
 
-def diagnose(exc_type: str, message: str, source: str | None = None) -> str:
+def diagnose(
+    exc_type: str, message: str, source: str | None = None, *, ros: bool = False
+) -> str:
     """Name the problem behind an exception that ended a script, with what to do.
 
     Parameters
@@ -204,6 +206,8 @@ def diagnose(exc_type: str, message: str, source: str | None = None) -> str:
         Its message.
     source : str or None
         The script's text, to recognise Python 2 code.
+    ros : bool
+        True when the script ran against real ROS (``--ros``), False in-process.
 
     Returns
     -------
@@ -233,11 +237,17 @@ def diagnose(exc_type: str, message: str, source: str | None = None) -> str:
         mod = re.search(r"No module named '([^']+)'", message)
         if mod:
             top = mod.group(1).split(".")[0]
+            if ros:
+                return (
+                    f"it imports '{mod.group(1)}', which is not installed for the Python that "
+                    f"runs the script (Debian's python3): install '{top}' for it (apt's "
+                    "python3-* packages), or drop the import"
+                )
             return (
                 f"it imports '{mod.group(1)}', which is not installed here: the in-process "
                 "stand-in provides rospy, tf, genpy, std_msgs, geometry_msgs, nav_msgs and "
-                f"rosgraph_msgs; install '{top}' for the Python that runs the script, or drop "
-                "the import"
+                f"rosgraph_msgs; install '{top}' for the Python that runs the script, grade "
+                "with --ros, or drop the import"
             )
         cannot = re.search(r"cannot import name '([^']+)' from '([^']+)'", message)
         if cannot:

@@ -1,0 +1,484 @@
+"""The simulator as a ROS 1 node, in Gazebo's place (``turtlesim2d grade --ros``).
+
+Run by :func:`turtlesim2d.runtime.ros.run_ros` under Debian's ``/usr/bin/python3`` (which
+has rospy) as ``python3 rosnode.py CONFIG.json``, with the kit on ``PYTHONPATH``. As node
+``/gazebo`` it publishes ``odom`` (nav_msgs/Odometry at the plugin's 30 Hz) and ``/clock``,
+and subscribes to ``/cmd_vel`` and ``/reset`` and TurtleBot2's ``cmd_vel_mux/input/navi``
+and ``mobile_base/commands/reset_odometry``.
+
+Lock-step: the clock holds at its start until the script's node subscribes to ``/clock``.
+Then, each control period (0.1 s), the node runs the plugin updates of the period and
+publishes their odometry, waits until the script has taken them (every thread of the
+script's process and every receive thread of this one blocked), publishes ``/clock``, and
+waits again until the script is blocked (it has published its command and sleeps) before
+the next period; a script that never blocks is stepped over after 20 ms of wall time. The
+clock is kept in integer nanoseconds, the publishers are synchronous (``queue_size=None``)
+and use TCP_NODELAY, so a mission's result does not depend on the machine's load.
+
+At the time limit the node sends the script SIGINT (rospy shuts down as on Ctrl-C) and,
+if it is still running 10 s of simulated time later, SIGKILL. The script's end is when its
+rospy shuts down (its ``/clock`` connection closes) or its process ends, whichever comes
+first; the clock stops there. When the script's process has ended the node simulates 3 s
+more (does the robot stop?), writes ``result.json`` and ``truth.npz`` and exits.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+__all__ = ["WAITING_SYSCALLS", "main", "main_thread_waiting", "tasks_idle"]
+
+#: Wall time after which the clock moves on although the script has not blocked (s).
+STEP_TIMEOUT = 0.02
+#: Wall time the node waits for the script to take its odometry before the clock (s).
+ODOM_TIMEOUT = 0.005
+#: Poll interval of the idle check (s).
+POLL = 0.0003
+#: Wall time the clock waits for a script's new publisher or subscriber to connect (s).
+CONNECT_WAIT = 1.0
+
+
+def tasks_idle(pid: int, skip: int | None = None) -> bool | None:
+    """Return whether every thread of process ``pid`` is blocked.
+
+    Parameters
+    ----------
+    pid : int
+        Process id.
+    skip : int or None
+        A thread id to leave out (the caller's own thread, for ``pid = os.getpid()``).
+
+    Returns
+    -------
+    bool or None
+        True if every thread sleeps (state S, I, T, t) or is a zombie; False if one runs
+        or is in uninterruptible sleep; None if the process is gone.
+    """
+    try:
+        tids = os.listdir(f"/proc/{pid}/task")
+    except OSError:
+        return None
+    for tid in tids:
+        if skip is not None and tid == str(skip):
+            continue
+        try:
+            with open(f"/proc/{pid}/task/{tid}/stat", "rb") as fh:
+                stat = fh.read()
+        except OSError:
+            continue
+        state = stat[stat.rfind(b")") + 2 : stat.rfind(b")") + 3]
+        if state not in (b"S", b"I", b"T", b"t", b"Z", b"X"):
+            return False
+    return True
+
+
+#: System calls in which a script's main thread waits for ROS time: futex (rospy's condition
+#: wait in Rate.sleep and rospy.sleep), nanosleep and clock_nanosleep (time.sleep, spin()).
+#: A main thread blocked elsewhere (a socket: registering with the master) is not waiting.
+WAITING_SYSCALLS = (b"202", b"35", b"230")
+
+
+def main_thread_waiting(pid: int) -> bool:
+    """Return whether the main thread of ``pid`` is blocked waiting for time (not on I/O).
+
+    Parameters
+    ----------
+    pid : int
+        Process id.
+
+    Returns
+    -------
+    bool
+        True if its current system call is one of :data:`WAITING_SYSCALLS` (x86-64
+        numbers), or the process is gone; False while it runs or waits on I/O.
+    """
+    try:
+        with open(f"/proc/{pid}/task/{pid}/syscall", "rb") as fh:
+            call = fh.read().split(b" ", 1)[0].strip()
+    except OSError:
+        return True
+    return call in WAITING_SYSCALLS
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as fh:
+            stat = fh.read()
+    except OSError:
+        return False
+    return stat[stat.rfind(b")") + 2 : stat.rfind(b")") + 3] not in (b"Z", b"X")
+
+
+class SimNode:
+    """The node's state: simulator, publishers, lock-step bookkeeping."""
+
+    def __init__(self, cfg: dict[str, Any]) -> None:
+        self.cfg = cfg
+        self.out = Path(cfg["out"])
+        self.stop = threading.Event()
+        self.arrived = threading.Event()
+        self.lock = threading.Lock()
+        self.commands = 0
+        self.resets = 0
+        self.last_command = (0.0, 0.0)
+        self.first_command_ns: int | None = None
+        self.bad_commands: list[tuple[float, float, float]] = []
+        self.events: list[str] = []
+        self.published: dict[str, list[Any]] = {}
+        self.subscribed: dict[str, str] = {}
+        self.initialized = False
+        self.limit_hit = False
+        self.killed: str | None = None
+        self.sim: Any = None
+        self.written = False
+        self.master: Any = None
+        self.publishers: dict[str, Any] = {}
+        self.subscribers: dict[str, Any] = {}
+        self.pending: dict[str, float] = {}
+        self.unconnected: set[str] = set()
+        self.new_topics = False
+        self.graph_dirty = True
+        self.script_threads = 0
+        self.checks = 0
+        self.stats = {"steps": 0, "idle_steps": 0, "timeout_steps": 0, "odom_waits_timed_out": 0}
+
+    def note(self, text: str) -> None:
+        if len(self.events) < 50:
+            self.events.append(f"t={self.sim.time_ns / 1e9:.2f} s: {text}")
+
+    # -- messages in ---------------------------------------------------------------
+    def on_cmd(self, msg: Any) -> None:
+        import math
+
+        v, w = float(msg.linear.x), float(msg.angular.z)
+        with self.lock:
+            if not (math.isfinite(v) and math.isfinite(w)):
+                if len(self.bad_commands) < 5:
+                    self.bad_commands.append((self.sim.time_ns / 1e9, v, w))
+            else:
+                self.sim.command(v, w)
+                self.commands += 1
+                self.last_command = (v, w)
+                if self.first_command_ns is None:
+                    self.first_command_ns = self.sim.time_ns
+        self.arrived.set()
+
+    def on_reset(self, msg: Any) -> None:
+        with self.lock:
+            self.sim.reset()
+            self.resets += 1
+        self.arrived.set()
+
+    # -- the graph ----------------------------------------------------------------------
+    def graph_ready(self) -> bool:
+        """Return whether every endpoint the script registered is connected to this node.
+
+        A script's first messages on a new publisher are lost until this node has connected
+        to it (the master tells it asynchronously); Gazebo at real time hides that in a few
+        milliseconds, a lock-step clock does not. So the clock waits for the connections,
+        at most :data:`CONNECT_WAIT` seconds of wall time for each (a type mismatch never
+        connects). Also records the topics the script uses, for the report.
+        """
+        try:
+            _, _, state = self.master.getSystemState("/gazebo")
+        except Exception:  # the master may be going down
+            return True
+        pubs, subs = state[0], state[1]
+        ours = {"/gazebo", "/rosout"}
+        missing = []
+        for topic, nodes in pubs:
+            others = set(nodes) - ours
+            if topic in ("/rosout", "/clock") or not others:
+                continue
+            name = topic.lstrip("/")
+            if name not in self.published:
+                self.published[name] = ["?", None]
+                self.new_topics = True
+            sub = self.subscribers.get(name)
+            if sub is not None and sub.get_num_connections() < len(others):
+                missing.append(topic)
+        for topic, nodes in subs:
+            others = set(nodes) - ours
+            if not others:
+                continue
+            name = topic.lstrip("/")
+            if name not in self.subscribed and topic != "/clock":
+                self.subscribed[name] = "?"
+                self.new_topics = True
+            pub = self.publishers.get(name)
+            if pub is not None and pub.get_num_connections() < len(others):
+                missing.append(topic)
+        now = time.monotonic()
+        waiting = False
+        for topic in missing:
+            since = self.pending.setdefault(topic, now)
+            if now - since < CONNECT_WAIT:
+                waiting = True
+            elif topic not in self.unconnected:
+                self.unconnected.add(topic)
+                self.note(f"{topic}: the script's endpoint did not connect (wrong message type?)")
+        for topic in list(self.pending):
+            if topic not in missing:
+                del self.pending[topic]
+        if self.new_topics and not waiting:
+            self.new_topics = False
+            self._types()
+        return not waiting
+
+    def graph_settled(self, pid: int) -> bool:
+        """Run :meth:`graph_ready` when the graph may have changed, else return True.
+
+        It may have: early in the run, when the master told this node of a new publisher,
+        when the script's thread count changed (rospy starts one per connection), and every
+        tenth step anyway.
+        """
+        try:
+            threads = len(os.listdir(f"/proc/{pid}/task"))
+        except OSError:
+            return True
+        self.checks += 1
+        if threads != self.script_threads:
+            self.script_threads = threads
+            self.graph_dirty = True
+        if not (self.graph_dirty or self.sim.time_ns < 3e9 or self.checks % 10 == 0):
+            return True
+        ready = self.graph_ready()
+        if ready:
+            self.graph_dirty = False
+        return ready
+
+    def _types(self) -> None:
+        try:
+            _, _, types = self.master.getTopicTypes("/gazebo")
+        except Exception:  # the master may be going down
+            return
+        typemap = {t.lstrip("/"): typ for t, typ in types}
+        for name, entry in self.published.items():
+            entry[0] = typemap.get(name, entry[0])
+        for name in self.subscribed:
+            self.subscribed[name] = typemap.get(name, self.subscribed[name])
+
+    # -- the run --------------------------------------------------------------------------
+    def wait_idle(
+        self, pid: int, timeout: float, *, wake_on_message: bool, check_graph: bool
+    ) -> str:
+        """Wait until the script and this node's receive threads are blocked."""
+        me = threading.get_native_id()
+        own = os.getpid()
+        deadline = time.monotonic() + timeout
+        streak = 0
+        while True:
+            if self.stop.is_set():
+                return "stop"
+            script = tasks_idle(pid)
+            if script is None:
+                return "gone"
+            if script and main_thread_waiting(pid) and tasks_idle(own, skip=me):
+                streak += 1
+                if streak >= 2 and (not check_graph or self.graph_settled(pid)):
+                    return "idle"
+            else:
+                streak = 0
+            if time.monotonic() > deadline:
+                return "timeout"
+            if wake_on_message:
+                self.arrived.wait(POLL)
+            else:
+                time.sleep(POLL)
+
+    def run(self) -> None:
+        import xmlrpc.client
+
+        import rospy
+        import rospy.impl.tcpros_pubsub as tp
+        from geometry_msgs.msg import Twist
+        from nav_msgs.msg import Odometry
+        from rosgraph_msgs.msg import Clock
+        from std_msgs.msg import Empty
+
+        from turtlesim2d.model import Burger
+        from turtlesim2d.runtime.common import (
+            CLOCK_OFFSET_NS,
+            CMD_VEL_TOPICS,
+            COAST_S,
+            GRACE_S,
+            NS,
+            RESET_TOPICS,
+            STEP_NS,
+            fill_odometry,
+        )
+
+        orig = tp._configure_pub_socket
+        tp._configure_pub_socket = lambda sock, nodelay: orig(sock, True)
+        import rospy.impl.registration as reg
+
+        update = reg.RegManager.publisher_update
+
+        def publisher_update(manager: Any, resolved_name: str, uris: list[str]) -> None:
+            self.graph_dirty = True
+            update(manager, resolved_name, uris)
+
+        reg.RegManager.publisher_update = publisher_update
+
+        cfg = self.cfg
+        self.sim = sim = Burger(cfg["profile"], **cfg.get("overrides", {}))
+        rospy.init_node("gazebo", disable_signals=True, disable_rostime=True)
+        self.master = xmlrpc.client.ServerProxy(os.environ["ROS_MASTER_URI"])
+        clock_pub = rospy.Publisher("/clock", Clock, queue_size=None)
+        odom_pub = rospy.Publisher("odom", Odometry, queue_size=None)
+        self.publishers = {"clock": clock_pub, "odom": odom_pub}
+        for topic in CMD_VEL_TOPICS:
+            self.subscribers[topic] = rospy.Subscriber(
+                "/" + topic, Twist, self.on_cmd, tcp_nodelay=True
+            )
+        for topic in RESET_TOPICS:
+            self.subscribers[topic] = rospy.Subscriber(
+                "/" + topic, Empty, self.on_reset, tcp_nodelay=True
+            )
+        (self.out / "ready").write_text("ready\n")
+
+        def clock(t_ns: int) -> None:
+            ros = t_ns + CLOCK_OFFSET_NS
+            clock_pub.publish(Clock(clock=rospy.Time(ros // NS, ros % NS)))
+
+        # The script's pid, written by the parent once it has started the script.
+        pid_file = self.out / "script.pid"
+        while not pid_file.exists() and not self.stop.is_set():
+            time.sleep(0.005)
+        if self.stop.is_set():
+            return
+        pid = int(pid_file.read_text())
+        limit_ns = None if cfg.get("time_limit") is None else round(cfg["time_limit"] * NS)
+        grace_ns = round(GRACE_S * NS)
+        wall0 = time.monotonic()
+
+        # Hold the clock until the script's node is up (it subscribes to /clock in init_node).
+        while not self.stop.is_set() and _alive(pid):
+            if clock_pub.get_num_connections() > 0:
+                self.initialized = True
+                break
+            time.sleep(0.002)
+        if self.initialized:
+            clock(sim.time_ns)
+            self.wait_idle(pid, STEP_TIMEOUT, wake_on_message=True, check_graph=True)
+        seq = 0
+        sigint_sent = False
+        while not self.stop.is_set() and self.initialized and _alive(pid):
+            self.arrived.clear()
+            with self.lock:
+                messages = sim.advance_to(sim.time_ns + STEP_NS)
+            for odom in messages:
+                seq += 1
+                odom_pub.publish(fill_odometry(Odometry(), odom, seq=seq,
+                                               offset_ns=CLOCK_OFFSET_NS, time_class=rospy.Time))
+            if messages and self.wait_idle(
+                pid, ODOM_TIMEOUT, wake_on_message=False, check_graph=False
+            ) == "timeout":
+                self.stats["odom_waits_timed_out"] += 1
+            clock(sim.time_ns)
+            self.stats["steps"] += 1
+            how = self.wait_idle(pid, STEP_TIMEOUT, wake_on_message=True, check_graph=True)
+            if how == "idle":
+                self.stats["idle_steps"] += 1
+            elif how == "timeout":
+                self.stats["timeout_steps"] += 1
+            if clock_pub.get_num_connections() == 0:
+                # The script's rospy has shut down (it closes its /clock subscription then):
+                # the clock stops here, as the script's end.
+                self.note("the script's node closed its /clock connection (rospy shut down)")
+                break
+            if limit_ns is not None:
+                if not sigint_sent and sim.time_ns >= limit_ns:
+                    sigint_sent = self.limit_hit = True
+                    self.note("time limit reached: SIGINT to the script, as on Ctrl-C")
+                    try:
+                        os.kill(pid, signal.SIGINT)
+                    except ProcessLookupError:
+                        pass
+                elif sigint_sent and sim.time_ns >= limit_ns + grace_ns:
+                    self.killed = (
+                        f"it was still running {GRACE_S:g} s (simulated) after the SIGINT at "
+                        "the time limit"
+                    )
+                    try:
+                        os.killpg(pid, signal.SIGKILL)
+                    except (ProcessLookupError, PermissionError):
+                        pass
+                    break
+        self.new_topics = True
+        self.graph_ready()
+        t_end = sim.time_ns
+        deadline = time.monotonic() + 10.0
+        while _alive(pid) and not self.stop.is_set() and time.monotonic() < deadline:
+            time.sleep(0.005)
+        with self.lock:
+            sim.advance_to(t_end + round(COAST_S * NS))
+        self.write(t_end, final=True, wall=time.monotonic() - wall0)
+
+    def write(self, t_end: int, *, final: bool, wall: float) -> None:
+        import numpy as np
+
+        self.written = True
+        info = {
+            "status": "killed" if self.killed else "finished",
+            "killed": self.killed,
+            "exit_code": None,
+            "t_end": t_end / 1e9,
+            "limit_hit": self.limit_hit,
+            "initialized": self.initialized,
+            "last_command": list(self.last_command),
+            "commands": self.commands,
+            "resets": self.resets,
+            "first_command_t": None
+            if self.first_command_ns is None
+            else self.first_command_ns / 1e9,
+            "bad_commands": self.bad_commands,
+            "published": self.published,
+            "subscribed": self.subscribed,
+            "events": self.events,
+            "lockstep": dict(self.stats, wall=wall),
+            "final": final,
+        }
+        np.savez(self.out / "truth.tmp.npz", **self.sim.history())
+        os.replace(self.out / "truth.tmp.npz", self.out / "truth.npz")
+        (self.out / "result.tmp.json").write_text(json.dumps(info, indent=1))
+        os.replace(self.out / "result.tmp.json", self.out / "result.json")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the simulator node described by the config file ``argv[0]``.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        ``[CONFIG.json]``; ``sys.argv[1:]`` by default.
+
+    Returns
+    -------
+    int
+        0 on a clean run.
+    """
+    args = sys.argv[1:] if argv is None else argv
+    cfg = json.loads(Path(args[0]).read_text())
+    node = SimNode(cfg)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: node.stop.set())
+    try:
+        node.run()
+    finally:
+        if not node.written and node.sim is not None:
+            node.write(node.sim.time_ns, final=True, wall=0.0)
+    return 0
+
+
+if __name__ == "__main__":
+    here = str(Path(__file__).resolve().parent)
+    sys.path[:] = [p for p in sys.path if p and Path(p).resolve() != Path(here)]
+    sys.exit(main())
