@@ -23,6 +23,7 @@ from turtlesim2d.robust import (
     robust_mission,
     robust_run,
     robust_script,
+    robustness_markdown,
     robustness_table,
 )
 from turtlesim2d.trajectory import Trajectory
@@ -353,3 +354,19 @@ def test_robust_script_refuses_what_it_sets_itself(tmp_path):
     for option in ("profile", "traction_limit", "faults", "ros"):
         with pytest.raises(InputError, match=option):
             robust_script(SCRIPTS / "robust_slow_margin.py", **{option: None})
+
+
+def test_the_markdown_table_has_one_row_per_variant_and_marks_misses(robust, fragile):
+    text = robustness_markdown(fragile)
+    rows = [
+        line
+        for line in text.splitlines()
+        if line.startswith("| plugin") or line.startswith("| simplified")
+    ]
+    assert len(rows) == 12
+    assert sum("**no**" in row for row in rows) == len(fragile.disagreeing)
+    assert "✗" in text and text.endswith(f"**{fragile.summary}**")
+    both = robustness_markdown({"kit": robust, "fast": fragile})
+    assert "| kit | 4/4 | 12/12 |" in both and "| fast | 4/4 |" in both
+    with pytest.raises(InputError):
+        robustness_markdown({})

@@ -76,6 +76,7 @@ __all__ = [
     "robust_mission",
     "robust_run",
     "robust_script",
+    "robustness_markdown",
     "robustness_table",
 ]
 
@@ -663,6 +664,89 @@ def robustness_table(results: Robustness | Mapping[str, Robustness]) -> str:
         if not isinstance(r, Robustness):
             raise InputError(f"robustness_table: {label!r} is not a Robustness")
     return _comparison_table(results)
+
+
+def robustness_markdown(results: Robustness | Mapping[str, Robustness]) -> str:
+    """Return the robustness as a Markdown table, for a notebook or the report.
+
+    Parameters
+    ----------
+    results : Robustness or mapping of str to Robustness
+        One ensemble's result (one row per variant), or several by label (one row per
+        controller).
+
+    Returns
+    -------
+    str
+        A Markdown table (closest approach of each vertex in m, ✗ for a miss) followed by
+        the summary line(s).
+
+    Raises
+    ------
+    InputError
+        For an empty mapping or something that is not a :class:`Robustness`.
+
+    Examples
+    --------
+    >>> text = robustness_markdown(robust_mission(variants=ensemble()[:2]))
+    >>> print(text.splitlines()[0])
+    | variant | vertices | [4,0] | [4,4] | [0,4] | [0,0] | time (s) | agrees |
+    >>> text.splitlines()[-1]
+    '**4/4 under 2 of 2 variants**'
+    """
+    if isinstance(results, Robustness):
+        items = None
+        first = results
+    else:
+        if not isinstance(results, Mapping) or not results:
+            raise InputError(
+                "robustness_markdown needs a Robustness or a non-empty {label: Robustness}"
+            )
+        for label, r in results.items():
+            if not isinstance(r, Robustness):
+                raise InputError(f"robustness_markdown: {label!r} is not a Robustness")
+        items = results
+        first = next(iter(results.values()))
+    names = [_vertex_name(v.target) for v in first.grade.vertices]
+
+    def cell(value: float, reached: bool) -> str:
+        text = "never" if not math.isfinite(value) else f"{value:.3f}"
+        return text if reached else f"{text} ✗"
+
+    if items is None:
+        r = results
+        assert isinstance(r, Robustness)
+        lines = [
+            "| variant | vertices | " + " | ".join(names) + " | time (s) | agrees |",
+            "|---|---|" + "---:|" * len(names) + "---:|---|",
+        ]
+        for x in r.results:
+            g = x.grade
+            t = "-" if g.mission_time is None else f"{g.mission_time:.1f}"
+            t += "" if g.on_time else " ✗"
+            lines.append(
+                f"| {x.variant.name} | {g.vertices_reached}/{len(g.vertices)} | "
+                + " | ".join(cell(v.min_distance, v.reached) for v in g.vertices)
+                + f" | {t} | {'yes' if _agrees(x, r.nominal) else '**no**'} |"
+            )
+        lines.append(
+            "| **reached by** | | "
+            + " | ".join(f"{s.passed}/{s.n_variants}" for s in r.vertices)
+            + " | | |"
+        )
+        return "\n".join(lines) + f"\n\n**{r.summary}**"
+    lines = [
+        "| controller | nominal | agree | " + " | ".join(names) + " | robust |",
+        "|---|---|---|" + "---:|" * len(names) + "---|",
+    ]
+    for label, r in items.items():
+        lines.append(
+            f"| {label} | {r.verdict} | {len(r.agreeing)}/{r.n_variants} | "
+            + " | ".join(cell(s.worst_distance, s.passed == s.n_variants) for s in r.vertices)
+            + f" | {'yes' if r.robust else '**no**'} |"
+        )
+    text = "\n".join(lines) + "\n\nWorst closest approach of each vertex over the variants (m).\n"
+    return text + "".join(f"\n- {label}: {r.summary}" for label, r in items.items())
 
 
 def _dist(value: float, reached: bool) -> str:
