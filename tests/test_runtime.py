@@ -18,6 +18,7 @@ import pytest
 
 from turtlesim2d.errors import InputError
 from turtlesim2d.runtime import find_scripts, folder_table, grade_folder, grade_script
+from turtlesim2d.runtime.ros import ros_problem, run_ros
 
 SCRIPTS = Path(__file__).parent / "scripts"
 STUBS = Path(__file__).resolve().parents[1] / "turtlesim2d" / "runtime" / "stubs"
@@ -593,3 +594,14 @@ def test_transformations_round_trip_and_yaw():
     assert worst < 1e-12
     assert yaw == pytest.approx([0.3, 3.0, -2.0], abs=1e-12)
     assert from_matrix == pytest.approx(0.7, abs=1e-12)
+
+
+def test_ros_problem_names_the_install_line(tmp_path):
+    fake = tmp_path / "python3"
+    fake.write_text("#!/bin/sh\nexit 1\n")
+    fake.chmod(0o755)
+    problem = ros_problem(str(fake))
+    assert problem is not None and "apt-get install" in problem and "ros-core" in problem
+    with pytest.raises(InputError, match="apt-get install"):
+        run_ros(SCRIPTS / "correct_pd.py", profile="gazebo", time_limit=240, wall_limit=10,
+                python=str(fake))

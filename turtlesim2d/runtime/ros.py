@@ -122,12 +122,12 @@ def _start(cmd: list[str], env: dict[str, str], cwd: Path, log: Path) -> subproc
 
 def _wait_master(uri: str, proc: subprocess.Popen, timeout: float = 15.0) -> None:
     deadline = time.monotonic() + timeout
-    proxy = xmlrpc.client.ServerProxy(uri)
     while time.monotonic() < deadline:
         if proc.poll() is not None:
             raise RuntimeError(f"rosmaster exited with status {proc.returncode}")
         try:
-            proxy.getUri("/turtlesim2d")
+            with xmlrpc.client.ServerProxy(uri) as proxy:
+                proxy.getUri("/turtlesim2d")
             return
         except OSError:
             time.sleep(0.02)
@@ -216,7 +216,8 @@ def run_ros(
             procs.append(("rosmaster", master))
             uri = env["ROS_MASTER_URI"]
             _wait_master(uri, master)
-            xmlrpc.client.ServerProxy(uri).setParam("/turtlesim2d", "/use_sim_time", True)
+            with xmlrpc.client.ServerProxy(uri) as proxy:
+                proxy.setParam("/turtlesim2d", "/use_sim_time", True)
             node_py = Path(__file__).resolve().parent / "rosnode.py"
             node = _start([python, str(node_py), str(tmpdir / "node.json")], node_env, tmpdir,
                           tmpdir / "node")
@@ -280,7 +281,12 @@ def run_ros(
             k = stderr.find("bad callback:")
             info["callback_error_text"] = stderr[k : k + 2000]
         node_err = _tail(tmpdir / "node.err")
-        extra: dict[str, Any] = {"lockstep": info.get("lockstep"), "left_running": left}
+        extra: dict[str, Any] = {
+            "lockstep": info.get("lockstep"),
+            "left_running": left,
+            "pids": {name: p.pid for name, p in procs},
+            "port": port,
+        }
         if info.get("status") is None and node_err.strip():
             extra["notes"] = ["the simulator node failed: " + traceback_tail(node_err, 3)]
         return RawRun(
