@@ -4,7 +4,9 @@
     Fly the square (or any waypoints) on the simulated Burger, print the autograder's
     verdict, and write the trajectory and its plot.
 ``turtlesim2d grade FILE``
-    Grade a ``trajectory.csv`` with the seed's rubric.
+    Grade a ``trajectory.csv`` with the seed's rubric; or run a student's ``closed_loop.py``
+    unmodified (in-process, or ``--ros`` against real ROS 1) and grade its ground truth; or
+    do that for every script of a folder.
 
 Every subcommand takes ``--json`` for one JSON object on stdout. Bad input prints one line
 naming the problem and exits with status 2, without a traceback.
@@ -166,11 +168,40 @@ def _save_plot(result, path: str, grade) -> Path:
     return out
 
 
+def _cmd_grade_script(args: argparse.Namespace, path: Path) -> int:
+    """``grade closed_loop.py`` or ``grade FOLDER``: run the script(s), grade the ground truth."""
+    from turtlesim2d.runtime import folder_table, grade_folder, grade_script
+
+    kwargs = {"ros": args.ros, "profile": args.profile, "outdir": args.out}
+    if path.is_dir():
+        results = grade_folder(path, **kwargs)
+        if args.json:
+            _print_json({"folder": str(path), "scripts": [r.to_dict() for r in results]})
+        else:
+            for r in results:
+                print(r.report())
+                print()
+            print(folder_table(results, path))
+        return 0
+    result = grade_script(path, **kwargs)
+    if args.json:
+        _print_json(result.to_dict())
+    else:
+        print(result.report())
+        if args.out:
+            print(f"wrote its ground truth, its own trajectory.csv, JSON and plot to {args.out}")
+    return 0
+
+
 def _cmd_grade(args: argparse.Namespace) -> int:
     from turtlesim2d.grading import grade
     from turtlesim2d.trajectory import load_csv
 
     path = Path(args.file)
+    if not args.csv and (path.suffix.lower() == ".py" or path.is_dir()):
+        return _cmd_grade_script(args, path)
+    if args.ros or args.out:
+        raise InputError("--ros and --out apply to a closed_loop.py or a folder of scripts")
     if path.suffix.lower() != ".csv" and not args.csv:
         raise InputError(
             f"{path}: expected a trajectory .csv file (use --csv to grade a file with "
@@ -273,8 +304,33 @@ def build_parser() -> argparse.ArgumentParser:
     _add_robust_arguments(m)
     m.set_defaults(func=_cmd_mission)
 
-    g = sub.add_parser("grade", help="grade a trajectory.csv with the assignment's rubric")
-    g.add_argument("file", metavar="TRAJECTORY.csv", help="the trajectory to grade")
+    g = sub.add_parser(
+        "grade",
+        help="grade a trajectory.csv, or run a student's closed_loop.py (or a folder of them) "
+        "and grade it",
+    )
+    g.add_argument(
+        "file",
+        metavar="TRAJECTORY.csv|closed_loop.py|FOLDER",
+        help="a trajectory to grade, a script to run unmodified and grade, or a folder of scripts",
+    )
+    g.add_argument(
+        "--ros",
+        action="store_true",
+        help="run the script against real ROS 1 (Debian's packages) instead of in-process",
+    )
+    g.add_argument(
+        "--profile",
+        choices=sorted(PROFILES),
+        default="gazebo",
+        help="robot behaviour for a script (%(default)s)",
+    )
+    g.add_argument(
+        "--out",
+        metavar="DIR",
+        default=None,
+        help="for a script: write its ground truth, its own trajectory.csv, JSON and plot here",
+    )
     g.add_argument(
         "--time",
         type=_number,
