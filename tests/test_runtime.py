@@ -605,3 +605,38 @@ def test_ros_problem_names_the_install_line(tmp_path):
     with pytest.raises(InputError, match="apt-get install"):
         run_ros(SCRIPTS / "correct_pd.py", profile="gazebo", time_limit=240, wall_limit=10,
                 python=str(fake))
+
+
+# -- the command line ---------------------------------------------------------------------
+def test_cli_grades_a_script_as_json(capsys):
+    from turtlesim2d.cli import main
+
+    assert main(["grade", str(SCRIPTS / "seed_sample.py"), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["vertices_reached"] == 0 and data["status"] == "finished"
+    assert data["stopped"] is False and data["mode"] == "in-process"
+
+
+def test_cli_grades_a_folder_and_writes_files(tmp_path, capsys):
+    from turtlesim2d.cli import main
+
+    shutil.copy(SCRIPTS / "import_fails.py", tmp_path / "closed_loop.py")
+    assert main(["grade", str(tmp_path), "--profile", "burger", "--out", str(tmp_path / "o")]) == 0
+    out = capsys.readouterr().out
+    assert "burger profile" in out and "import_error" in out and "1 script(s)" in out
+    assert (tmp_path / "o" / "closed_loop.json").exists()
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (["grade", "no/such/closed_loop.py"], "no such file"),
+        (["grade", str(Path(__file__).parent / "data" / "x.csv"), "--ros"], "--ros and --out"),
+    ],
+)
+def test_cli_bad_input_exits_2_without_a_traceback(argv, words, capsys):
+    from turtlesim2d.cli import main
+
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert words in err and "Traceback" not in err
