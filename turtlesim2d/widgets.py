@@ -142,6 +142,10 @@ class SquareApp:
             ax.autoscale_view()
         buf = io.BytesIO()
         self._fig.savefig(buf, format="png", dpi=self._dpi)
+        if self._fig.get_layout_engine() is not None:
+            # Constrained layout draws the figure twice per save; lay it out once (with the
+            # first data) and keep that layout: every later redraw is one draw.
+            self._fig.set_layout_engine("none")
         return buf.getvalue()
 
     # -- updates -----------------------------------------------------------------------------
