@@ -173,6 +173,8 @@ def _cmd_grade_script(args: argparse.Namespace, path: Path) -> int:
     from turtlesim2d.runtime import folder_table, grade_folder, grade_script
 
     kwargs = {"ros": args.ros, "profile": args.profile, "outdir": args.out}
+    if args.robust:
+        return _cmd_grade_robust(args, path)
     if path.is_dir():
         results = grade_folder(path, **kwargs)
         if args.json:
@@ -193,6 +195,34 @@ def _cmd_grade_script(args: argparse.Namespace, path: Path) -> int:
     return 0
 
 
+def _cmd_grade_robust(args: argparse.Namespace, path: Path) -> int:
+    """``grade closed_loop.py --robust``: the verdict under the ensemble of Gazebo variants."""
+    from turtlesim2d.robust import robust_script
+
+    if path.is_dir():
+        raise InputError("--robust grades one script at a time: give its closed_loop.py")
+    if args.ros:
+        raise InputError("--robust runs the variants in-process: leave out --ros")
+    if args.profile != "gazebo":
+        raise InputError("--robust varies the gazebo profile: use it with --profile gazebo")
+    robustness = robust_script(path, seed=args.seed)
+    result = robustness.nominal.run_result
+    if args.out:
+        result.save(args.out)
+    if args.json:
+        data = result.to_dict()
+        data["robustness"] = robustness.to_dict()
+        _print_json(data)
+    else:
+        print(result.report())
+        n = robustness.n_variants
+        print(f"\nRobustness ({n} plausible Gazebo variants, seed {args.seed}):")
+        print(robustness.table())
+        if args.out:
+            print(f"wrote the nominal run's ground truth, log, JSON and plot to {args.out}")
+    return 0
+
+
 def _cmd_grade(args: argparse.Namespace) -> int:
     from turtlesim2d.grading import grade
     from turtlesim2d.trajectory import load_csv
@@ -202,6 +232,11 @@ def _cmd_grade(args: argparse.Namespace) -> int:
         return _cmd_grade_script(args, path)
     if args.ros or args.out:
         raise InputError("--ros and --out apply to a closed_loop.py or a folder of scripts")
+    if args.robust:
+        raise InputError(
+            "--robust re-runs a script under each variant, and a trajectory cannot be re-run: "
+            "give the closed_loop.py (or use `turtlesim2d mission --robust` for gains)"
+        )
     if path.suffix.lower() != ".csv" and not args.csv:
         raise InputError(
             f"{path}: expected a trajectory .csv file (use --csv to grade a file with "
@@ -341,6 +376,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--csv", action="store_true", help="treat FILE as a trajectory CSV whatever its name"
     )
     g.add_argument("--json", action="store_true", help="print one JSON object")
+    _add_robust_arguments(g)
     g.set_defaults(func=_cmd_grade)
     return parser
 

@@ -336,11 +336,16 @@ class VariantResult:
         The seed's rubric applied to the run's ground truth.
     trajectory : Trajectory or None
         The run's ground truth (None when not kept).
+    run_result : object or None
+        What the runner returned, when it is more than a grade: the
+        :class:`~turtlesim2d.runtime.ScriptResult` of a script's run (its report, status,
+        the script's own log); None for missions.
     """
 
     variant: Variant
     grade: Grade
     trajectory: Trajectory | None = field(default=None, repr=False)
+    run_result: Any = field(default=None, repr=False, compare=False)
 
     @property
     def reached(self) -> tuple[bool, ...]:
@@ -898,7 +903,9 @@ class _ScriptTask:
             **variant.options,
             **dict(self.options),
         )
-        return VariantResult(variant, result.grade, result.truth if self.keep_trajectory else None)
+        return VariantResult(
+            variant, result.grade, result.truth if self.keep_trajectory else None, result
+        )
 
 
 def _context() -> multiprocessing.context.BaseContext:
