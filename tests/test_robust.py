@@ -370,3 +370,69 @@ def test_the_markdown_table_has_one_row_per_variant_and_marks_misses(robust, fra
     assert "| kit | 4/4 | 12/12 |" in both and "| fast | 4/4 |" in both
     with pytest.raises(InputError):
         robustness_markdown({})
+
+
+# -- the command line ------------------------------------------------------------------------
+
+
+def run_cli(capsys, *argv):
+    from turtlesim2d.cli import main
+
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_cli_mission_robust_prints_the_table_and_the_summary(capsys):
+    code, out, _ = run_cli(
+        capsys, "mission", "--robust", "--kp", "8", "--kd", "2", "--max-speed", "1"
+    )
+    assert code == 0
+    lines = out.splitlines()
+    assert lines[-1].startswith("fragile: 4/4 under 9 of 12; [4,4] is missed by up to")
+    assert any(line.startswith("plugin, slip 0.78 ") for line in lines)
+
+
+def test_cli_mission_robust_json_carries_the_robustness_object(capsys):
+    code, out, _ = run_cli(capsys, "mission", "--robust", "--json", "--seed", "3")
+    assert code == 0
+    data = json.loads(out)
+    rob = data["robustness"]
+    assert rob["summary"] == "4/4 under 12 of 12 variants" and rob["seed"] == 3
+    assert [v["passed"] for v in rob["vertices"]] == [12, 12, 12, 12]
+    assert rob["variants"][-1]["noise_seed"] == ensemble(3)[-1].noise_seed
+    assert data["vertices_reached"] == 4  # the nominal grade's fields stay where they were
+
+
+def test_cli_grade_script_robust_json(capsys):
+    script = SCRIPTS / "robust_fast_late_brake.py"
+    code, out, _ = run_cli(capsys, "grade", str(script), "--robust", "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["status"] == "finished" and data["vertices_reached"] == 4
+    assert data["robustness"]["robust"] is False
+    assert data["robustness"]["vertices"][1]["worst_variant"] == "plugin, no slip"
+    assert data["robustness"]["summary"].startswith("fragile: 4/4 under 10 of 12; [4,4]")
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["grade", str(SCRIPTS.parent / "data" / "seed_sparse.csv"), "--robust"],
+        ["grade", str(SCRIPTS), "--robust"],
+        ["grade", str(SCRIPTS / "robust_slow_margin.py"), "--robust", "--ros"],
+        ["grade", str(SCRIPTS / "robust_slow_margin.py"), "--robust", "--profile", "burger"],
+        ["mission", "--robust", "--profile", "burger"],
+    ],
+)
+def test_cli_robust_refuses_what_it_cannot_do(capsys, argv):
+    code, out, err = run_cli(capsys, *argv)
+    assert code == 2 and out == ""
+    assert "--robust" in err and "Traceback" not in err and len(err.splitlines()) == 1
+
+
+def test_cli_seed_must_be_a_whole_number(capsys):
+    for bad in ("-1", "1.5", "x"):
+        with pytest.raises(SystemExit) as exc:
+            run_cli(capsys, "mission", "--robust", "--seed", bad)
+        assert exc.value.code == 2
