@@ -1238,5 +1238,14 @@ def plot_robustness(
             label=label,
             zorder=2 if bad else 1,
         )
+    # Every path in view (plot_trajectory sizes the axes to the last path it drew), but no
+    # more than 2 m around the waypoints: a run that circles off far away stays a red stub.
+    xs = [np.asarray(r.trajectory.x) for r in result.results if r.trajectory is not None]
+    ys = [np.asarray(r.trajectory.y) for r in result.results if r.trajectory is not None]
+    wp = np.asarray(waypoints, dtype=float)
+    lo = max(min(-1.0, *(float(a.min()) - 0.3 for a in xs + ys)), float(wp.min()) - 2.0)
+    hi = min(max(5.0, *(float(a.max()) + 0.3 for a in xs + ys)), float(wp.max()) + 2.0)
+    ax.set_xlim(lo, hi)
+    ax.set_ylim(lo, hi)
     ax.set_title(title if title is not None else textwrap.fill(result.summary, 60), fontsize=9)
     return ax
