@@ -640,3 +640,77 @@ def test_cli_bad_input_exits_2_without_a_traceback(argv, words, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert words in err and "Traceback" not in err
+
+
+def test_timer_callback_control_loop_with_spin(tmp_path):
+    path = write_script(
+        tmp_path,
+        """
+        class Bot:
+            def __init__(self):
+                rospy.init_node("timer")
+                self.x = 0.0
+                self.pub = rospy.Publisher("/cmd_vel", Twist, queue_size=1)
+                rospy.Subscriber("odom", Odometry, self.cb)
+                self.ticks = []
+                rospy.Timer(rospy.Duration(0.1), self.tick)
+
+            def cb(self, m):
+                self.x = m.pose.pose.position.x
+
+            def tick(self, event):
+                self.ticks.append(event.current_real.to_sec())
+                t = Twist()
+                if self.x < 1.0:
+                    t.linear.x = 0.2
+                self.pub.publish(t)  # after signal_shutdown it would be dropped, as in rospy
+                if self.x >= 1.0:
+                    rospy.signal_shutdown("done")
+
+        bot = Bot()
+        rospy.spin()
+        print("TICKS", len(bot.ticks), round(bot.ticks[1] - bot.ticks[0], 9))
+        """,
+    )
+    r = grade_script(path)
+    assert r.status == "finished" and r.stopped
+    assert r.truth.x[-1] == pytest.approx(1.0, abs=0.05)
+    assert "0.1" in next(ln for ln in r.stdout.splitlines() if ln.startswith("TICKS"))
+
+
+def test_control_loop_in_a_thread_while_main_spins(tmp_path):
+    path = write_script(
+        tmp_path,
+        """
+        import threading
+
+        class Bot:
+            def __init__(self):
+                rospy.init_node("threads")
+                self.x = 0.0
+                self.pub = rospy.Publisher("/cmd_vel", Twist, queue_size=1)
+                rospy.Subscriber("odom", Odometry, self.cb)
+                threading.Thread(target=self.loop).start()
+
+            def cb(self, m):
+                self.x = m.pose.pose.position.x
+
+            def loop(self):
+                rate = rospy.Rate(10)
+                t = Twist()
+                t.linear.x = 0.2
+                while not rospy.is_shutdown() and self.x < 1.0:
+                    self.pub.publish(t)
+                    rate.sleep()
+                self.pub.publish(Twist())
+                rospy.signal_shutdown("done")
+
+        Bot()
+        rospy.spin()
+        """,
+    )
+    a = grade_script(path)
+    b = grade_script(path)
+    assert a.status == "finished" and a.stopped and a.details["stall_steps"] == 0
+    assert a.truth.x[-1] == pytest.approx(1.0, abs=0.05)
+    assert np.array_equal(a.truth.x, b.truth.x)  # threads, yet deterministic

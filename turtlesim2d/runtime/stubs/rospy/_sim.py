@@ -74,6 +74,7 @@ class World:
         self.on_kill = None  # callback of the runner: report and exit
         self.internal = set()  # idents of the runner's own threads
         self.sleepers = {}
+        self.wake_rules = {}
         self.busy = {}
         self.delivering = None  # ident of the thread running callbacks
         self.pending = []
@@ -160,8 +161,9 @@ class World:
             if not busy:
                 self.busy[me] = 0
                 self.sleeps += 1
-            prev = self.sleepers.get(me)
+            prev = self.sleepers.get(me), self.wake_rules.get(me)
             self.sleepers[me] = wake_ns
+            self.wake_rules[me] = (interruptible, predicate)
             self.cond.notify_all()
             try:
                 while True:
@@ -171,26 +173,43 @@ class World:
                         return "predicate"
                     if self.now_ns >= wake_ns:
                         return "time"
-                    if self._others_running(me):
+                    running = self._others_running(me)
+                    if running == "due":
+                        # Another waiting thread is due: let it run before time moves on.
+                        self.cond.wait(STALL_WALL)
+                        continue
+                    if running:
                         if self.cond.wait(STALL_WALL) or not self._others_running(me):
                             continue
                         self.stall_steps += 1
                     self._step()
                     self.cond.notify_all()
             finally:
-                if prev is None:
+                if prev[0] is None:
                     self.sleepers.pop(me, None)
+                    self.wake_rules.pop(me, None)
                 else:
-                    self.sleepers[me] = prev
+                    self.sleepers[me], self.wake_rules[me] = prev
 
     def _others_running(self, me):
+        """Return "due" if another waiting thread may go on, True if one runs, else False."""
+        running = False
         for t in threading.enumerate():
             ident = t.ident
-            if ident == me or ident in self.internal or ident is None:
+            if ident == me or ident in self.internal or ident is None or not t.is_alive():
                 continue
-            if ident not in self.sleepers and t.is_alive():
-                return True
-        return False
+            wake = self.sleepers.get(ident)
+            if wake is None:
+                running = True
+                continue
+            interruptible, predicate = self.wake_rules.get(ident, (False, None))
+            if (
+                self.now_ns >= wake
+                or (interruptible and self.shutdown_flag)
+                or (predicate is not None and predicate())
+            ):
+                return "due"
+        return running
 
     def _step(self):
         """Move the clock to the next event: an odometry update, a timer, a wake-up, the limit."""
