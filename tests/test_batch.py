@@ -1,0 +1,169 @@
+"""The vectorised batch agrees with run_mission (and its grade) mission by mission."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import turtlesim2d.batch as batch_module
+from turtlesim2d.batch import run_batch
+from turtlesim2d.errors import InputError
+from turtlesim2d.faults import Faults, FaultyBurger, SlipEpisode
+from turtlesim2d.mission import run_mission
+
+#: Gain sets known to time out without being chaotic (they settle into a stuck turn).
+STUCK = [(8.5, 0.0), (10.0, -1.0), (12.0, 2.0)]
+
+
+def single(kp, kd, kv=1.0, max_speed=0.5, waypoints=None, robot=None, profile="gazebo"):
+    kwargs = {} if waypoints is None else {"waypoints": waypoints}
+    result = run_mission(
+        kp=kp, kd=kd, kv=kv, max_speed=max_speed, profile=profile, robot=robot, **kwargs
+    )
+    return result, result.grade()
+
+
+def assert_same(batch, i, result, grade):
+    """Row ``i`` of the batch is the single mission: times exact, distances to 1e-9 m."""
+    times = [np.nan if v.time is None else v.time for v in result.visits]
+    np.testing.assert_array_equal(batch.visit_time[i], times)
+    np.testing.assert_allclose(
+        batch.visit_distance[i], [v.distance for v in result.visits], rtol=0, atol=1e-9
+    )
+    assert batch.mission_time[i] == result.mission_time
+    assert batch.timed_out[i] == result.timed_out
+    assert batch.stopped[i] == result.stopped
+    assert list(batch.vertex_reached[i]) == [v.reached for v in grade.vertices]
+    np.testing.assert_array_equal(
+        batch.vertex_time[i], [np.nan if v.time is None else v.time for v in grade.vertices]
+    )
+    np.testing.assert_allclose(
+        batch.vertex_distance[i], [v.min_distance for v in grade.vertices], rtol=0, atol=1e-9
+    )
+    assert batch.vertices_reached[i] == grade.vertices_reached
+    assert batch.score[i] == grade.score
+
+
+@pytest.mark.parametrize("profile", ["gazebo", "burger"])
+def test_batch_agrees_with_run_mission_on_random_gains(profile):
+    rng = np.random.default_rng(2024 if profile == "gazebo" else 7)
+    n = 10
+    kp = rng.uniform(0.5, 8.0 if profile == "gazebo" else 19.0, n)
+    kd = rng.uniform(-2.0, 4.0, n)
+    kv = rng.uniform(0.3, 2.0, n)
+    vmax = rng.uniform(0.15, 1.0, n)
+    if profile == "gazebo":  # and missions that time out
+        kp = np.concatenate([kp, [g[0] for g in STUCK]])
+        kd = np.concatenate([kd, [g[1] for g in STUCK]])
+        kv = np.concatenate([kv, np.ones(len(STUCK))])
+        vmax = np.concatenate([vmax, np.full(len(STUCK), 0.5)])
+    batch = run_batch(kp, kd, kv=kv, max_speed=vmax, profile=profile)
+    assert len(batch) == kp.size
+    for i in range(kp.size):
+        assert_same(batch, i, *single(kp[i], kd[i], kv[i], vmax[i], profile=profile))
+    # the set is not trivial: missions end at many different times, some time out
+    assert len(set(batch.mission_time.tolist())) > 5
+    if profile == "gazebo":
+        assert batch.timed_out[-len(STUCK) :].all()
+        assert (batch.vertices_reached[-len(STUCK) :] < 4).all()
+
+
+@pytest.mark.parametrize(
+    "faults",
+    [
+        Faults(odom_noise=(0.02, 0.02, 0.01)),
+        Faults(drop_probability=0.3),
+        Faults(wheel_scale=(1.0, 0.93), slip=SlipEpisode(5.0, 3.0, (0.4, 1.0))),
+        Faults(odom_noise=(0.01, 0.01, 0.005), drop_probability=0.2, wheel_scale=0.95),
+    ],
+    ids=["noise", "drops", "slip", "all"],
+)
+@pytest.mark.parametrize("profile", ["gazebo", "burger"])
+def test_batch_agrees_with_faulty_burger_seed_by_seed(faults, profile):
+    seeds = np.array([0, 1, 5])
+    batch = run_batch(3.0, 0.5, profile=profile, faults=faults, seeds=seeds)
+    for i, seed in enumerate(seeds):
+        robot = FaultyBurger(profile, faults=faults.with_seed(int(seed)))
+        assert_same(batch, i, *single(3.0, 0.5, robot=robot))
+
+
+@pytest.mark.parametrize(
+    "waypoints",
+    [
+        [(1.0, 1.0), (-1.0, 0.5)],
+        [(0.05, 0.0), (1.0, 0.0), (1.0, 0.08)],  # start rule, overlapping tolerances
+        [(2.0, 0.0), (2.0, 0.0), (0.0, 0.0)],  # a repeated waypoint
+        [(0.5, 0.0)],
+    ],
+)
+def test_grading_rules_on_unusual_waypoints(waypoints):
+    kp = np.array([2.0, 5.0, 12.0])
+    kd = np.array([0.5, 1.0, 2.0])
+    batch = run_batch(kp, kd, waypoints=waypoints)
+    for i in range(3):
+        assert_same(batch, i, *single(kp[i], kd[i], waypoints=waypoints))
+
+
+def test_chunk_size_and_workers_do_not_change_the_results(monkeypatch):
+    kp, kd = np.meshgrid([1.0, 3.0, 6.0, 11.0], [-1.0, 0.5, 3.0])
+    limit = 70.0  # some missions end, some are cut
+    reference = run_batch(kp, kd, chunk=32, time_limit=limit)
+    monkeypatch.setattr(batch_module, "_MIN_PER_WORKER", 1)
+    parallel = run_batch(kp, kd, chunk=5, workers=2, time_limit=limit)
+    assert parallel.stats["workers"] == 2
+    assert reference.timed_out.any() and not reference.timed_out.all()
+    for other in (run_batch(kp, kd, chunk=1, time_limit=limit), parallel):
+        for name in ("mission_time", "visit_time", "vertex_time", "vertex_reached"):
+            np.testing.assert_array_equal(getattr(other, name), getattr(reference, name))
+        np.testing.assert_allclose(other.visit_distance, reference.visit_distance, atol=1e-12)
+        np.testing.assert_allclose(other.vertex_distance, reference.vertex_distance, atol=1e-12)
+
+
+def test_broadcasting_and_result_helpers():
+    batch = run_batch([[2.0], [25.0]], [0.0, 1.0], profile="burger")
+    assert len(batch) == 4
+    np.testing.assert_array_equal(batch.kp, [2.0, 2.0, 25.0, 25.0])
+    np.testing.assert_array_equal(batch.kd, [0.0, 1.0, 0.0, 1.0])
+    assert batch.passed.all() and (batch.score == batch.max_score).all()
+    assert (batch.worst_error < 0.1).all()
+    row = batch.row(2)
+    json.dumps(row, allow_nan=False)
+    assert row["kp"] == 25.0 and row["vertices_reached"] == 4 and len(row["visits"]) == 4
+    assert batch.stats["mission_ticks"] > 0
+
+
+def test_progress_counts_every_tick():
+    seen = []
+    run_batch([2.0, 3.0], 0.5, progress=seen.append, time_limit=30.0)
+    assert sum(seen) == 300
+
+
+def test_finished_missions_stop_costing_ticks():
+    fast = run_batch([2.0], 0.5)
+    both = run_batch([2.0, 12.0], [0.5, 2.0])  # the second runs the full 240 s
+    ticks_fast = round(fast.mission_time[0] * 10)
+    assert fast.stats["mission_ticks"] == ticks_fast
+    assert both.stats["mission_ticks"] == ticks_fast + 2400
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"kp": [1.0, math.nan], "kd": 0.0}, "kp must be finite"),
+        ({"kp": [1.0, 2.0], "kd": [0.0, 1.0, 2.0]}, "must broadcast"),
+        ({"kp": 1.0, "kd": 0.0, "max_speed": 0.0}, "max_speed must be positive"),
+        ({"kp": 1.0, "kd": 0.0, "chunk": 0}, "chunk must be"),
+        ({"kp": 1.0, "kd": 0.0, "workers": 0}, "workers must be"),
+        ({"kp": 1.0, "kd": 0.0, "seeds": [-1]}, "seeds must be"),
+        ({"kp": 1.0, "kd": 0.0, "faults": Faults(command_latency=0.1)}, "latency"),
+        ({"kp": 1.0, "kd": 0.0, "faults": {"seed": 1}}, "faults must be"),
+        ({"kp": 1.0, "kd": 0.0, "profile": "gazeb"}, "unknown profile"),
+        ({"kp": 1.0, "kd": 0.0, "waypoints": []}, "waypoint list is empty"),
+        ({"kp": 1.0, "kd": 0.0, "dt": 0.0}, "dt must be"),
+        ({"kp": 1.0, "kd": 0.0, "tolerance": -1.0}, "tolerance must be"),
+    ],
+)
+def test_bad_input_is_named(kwargs, message):
+    with pytest.raises(InputError, match=message):
+        run_batch(**kwargs)

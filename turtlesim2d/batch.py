@@ -1,0 +1,1331 @@
+"""Many square missions at once: :func:`~turtlesim2d.mission.run_mission` vectorised with numpy.
+
+:func:`run_batch` flies the same mission for N gain sets (and, with :class:`~turtlesim2d.faults.
+Faults`, N noise seeds) side by side, one numpy array element per mission, with the semantics
+of :mod:`turtlesim2d.mission` and :mod:`turtlesim2d.model`:
+
+* the 10 Hz turn-then-drive navigator (wrapped heading PD, P on distance capped at
+  ``max_speed``, ``align_tolerance``, ``stop_tolerance``, the stop at the end, the 240 s limit);
+* the robot: the 30 Hz plugin updates on the 1 kHz physics grid, both profiles (``gazebo``: the
+  plugin's wheel rule with its stale accumulator, the ramp, the traction limit's piecewise arcs,
+  no clamp, the held command; ``burger``: clamp, 0.5 s command timeout), every
+  :class:`~turtlesim2d.model.Profile` option (``wheel_rule``, ``traction_limit``,
+  ``command_latency``, ...);
+* the faults that act on the robot or its odometry: odometry noise and dropped messages drawn
+  from the same per-seed streams as :class:`~turtlesim2d.faults.FaultyBurger`, the wheels'
+  ground-speed scale and a slip episode. (Command and odometry *latency* are not vectorised:
+  use ``run_mission(robot=FaultyBurger(...))`` for those.)
+
+For each mission it returns what :class:`~turtlesim2d.mission.MissionResult` holds about the
+outcome (when and how close each waypoint was reached, mission time, timed out, stopped) and
+what :func:`~turtlesim2d.grading.grade` says of the full-rate ground truth (vertices reached in
+order, closest approach per vertex, score), without keeping any trajectory.
+
+How close to :func:`run_mission`
+--------------------------------
+The arithmetic is the model's, piece by piece and in the model's order (the headings are the
+same sums ``th + 2 half``, the positions the same sums of chords), with differences at the
+level of the last bit: numpy's ``arctan2`` may differ from :mod:`math`'s by one ulp, distances
+are ``sqrt(dx^2 + dy^2)`` rather than ``hypot``, and a chord's direction ``exp(i (th + half))``
+comes from the previous one by a unit rotation (a series for small angles, error below 5e-15)
+instead of ``cos`` and ``sin`` of the heading (re-synchronised with the heading every chunk).
+On missions that converge this is invisible: waypoint times are identical and distances
+agree to about 1e-13 m (the tests check 1e-9 m on random gain sets under both profiles, with
+faults, and on awkward waypoint lists). Where the loop is unstable the motion is chaotic, and
+differences of 1e-16 grow until the two runs are different samples of the same chaos: the same
+kind of verdict (a time-out stuck at the same vertex), not the same closest approaches.
+
+Cost
+----
+Between two control ticks the wheels do not depend on the pose, so each tick interval is two
+phases: the wheel updates and traction pieces of each segment, in order, then the pose along
+all the pieces at once. Missions that end drop out of the arrays at the next chunk (every
+``chunk`` ticks): a finished mission stops costing time. The grader's checks run once a chunk
+on a bounding box of each mission's samples, and sample by sample only where a tolerance
+may be crossed. Memory: about 1 kB a mission of state plus the chunk's samples
+(``chunk * 3 * 2 * 8`` bytes a mission, 1.5 kB at the default 32 ticks) and the pieces of one
+tick (~1 kB); ~40 MB for a 100 x 100 grid. With noise or drops, add 32 kB a mission for the
+current block of random numbers.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from turtlesim2d.assignment import (
+    CONTROL_RATE,
+    POINTS_ON_TIME,
+    POINTS_PER_VERTEX,
+    SQUARE,
+    TIME_LIMIT,
+    TOLERANCE,
+)
+from turtlesim2d.errors import InputError
+from turtlesim2d.faults import BLOCK, Faults
+from turtlesim2d.mission import DEFAULT_GAINS, STOPPED_SPEED, Gains, validate_waypoints
+from turtlesim2d.model import BURGER, NS_PER_S, Geometry, Profile, get_profile
+
+__all__ = ["BatchResult", "run_batch"]
+
+_TWO_PI = 2.0 * math.pi
+_PI = math.pi
+#: 2 pi = _C1 + _C2, with _C1 short enough that whole multiples of it are exact.
+_C1 = 6.28125
+_C2 = _TWO_PI - _C1
+#: Arcs whose half-angle is below this use the series rotation (error < 5e-16).
+_SERIES_LIMIT = 0.06
+#: Below this many missions a part is not worth a worker process.
+_MIN_PER_WORKER = 200
+
+
+# ---------------------------------------------------------------------------------------------
+# Result
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class BatchResult:
+    """The outcome of :func:`run_batch`: one row per mission.
+
+    Attributes
+    ----------
+    kp, kd, kv, max_speed : numpy.ndarray
+        The gains of each mission, shape (N,).
+    seed : numpy.ndarray or None
+        The fault seed of each mission (None without faults).
+    waypoints : tuple of (float, float)
+        The waypoints, in order.
+    profile : Profile
+        The robot profile.
+    faults : Faults or None
+        The faults (their ``seed`` is replaced by each mission's ``seed``).
+    mission_time : numpy.ndarray
+        Simulated time at the end of each run (s), as ``MissionResult.mission_time``.
+    timed_out, stopped : numpy.ndarray of bool
+        As ``MissionResult.timed_out`` and ``MissionResult.stopped``.
+    visit_time : numpy.ndarray
+        Shape (N, M): when the navigator reached each waypoint (s), NaN if it did not
+        (``WaypointVisit.time``).
+    visit_distance : numpy.ndarray
+        Shape (N, M): true distance at that moment (m), or the closest approach of the whole
+        run if the waypoint was not reached (``WaypointVisit.distance``).
+    vertex_reached : numpy.ndarray of bool
+        Shape (N, M): the grader's verdict per vertex (in order, 0.1 m, the start is no visit).
+    vertex_distance : numpy.ndarray
+        Shape (N, M): the grader's closest approach in each vertex's search window (m), inf for
+        an empty window (``VertexResult.min_distance``).
+    vertex_time : numpy.ndarray
+        Shape (N, M): when the grader counted each vertex (s), NaN if not.
+    tolerance : float
+        The grader's tolerance (m).
+    stats : dict
+        Wall time, mission-ticks simulated, workers and memory of the run.
+    """
+
+    kp: np.ndarray
+    kd: np.ndarray
+    kv: np.ndarray
+    max_speed: np.ndarray
+    seed: np.ndarray | None
+    waypoints: tuple[tuple[float, float], ...]
+    profile: Profile
+    faults: Faults | None
+    mission_time: np.ndarray
+    timed_out: np.ndarray
+    stopped: np.ndarray
+    visit_time: np.ndarray
+    visit_distance: np.ndarray
+    vertex_reached: np.ndarray
+    vertex_distance: np.ndarray
+    vertex_time: np.ndarray
+    tolerance: float = TOLERANCE
+    stats: dict[str, Any] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return int(self.kp.shape[0])
+
+    @property
+    def vertices_reached(self) -> np.ndarray:
+        """Vertices the grader counted, per mission (``Grade.vertices_reached``)."""
+        return self.vertex_reached.sum(axis=1)
+
+    @property
+    def on_time(self) -> np.ndarray:
+        """True where the mission finished by itself within the time limit."""
+        return ~self.timed_out
+
+    @property
+    def score(self) -> np.ndarray:
+        """Autograded points per mission (``Grade.score``: 12.5 a vertex + 10 on time)."""
+        return self.vertices_reached * POINTS_PER_VERTEX + np.where(
+            self.on_time, POINTS_ON_TIME, 0.0
+        )
+
+    @property
+    def max_score(self) -> float:
+        """Points available (60 for the square)."""
+        return len(self.waypoints) * POINTS_PER_VERTEX + POINTS_ON_TIME
+
+    @property
+    def worst_error(self) -> np.ndarray:
+        """The largest of the grader's closest approaches over the vertices, per mission (m)."""
+        return self.vertex_distance.max(axis=1)
+
+    @property
+    def passed(self) -> np.ndarray:
+        """True where every vertex counted and the mission ended on time."""
+        return self.vertex_reached.all(axis=1) & self.on_time
+
+    def row(self, i: int) -> dict[str, Any]:
+        """Return mission ``i`` as a JSON-ready dict.
+
+        Parameters
+        ----------
+        i : int
+            Mission index.
+
+        Returns
+        -------
+        dict
+            Gains, time, flags, visits and the grader's per-vertex results.
+        """
+        i = int(i)
+
+        def f(x: float) -> float | None:
+            return float(x) if math.isfinite(x) else None
+
+        return {
+            "kp": float(self.kp[i]),
+            "kd": float(self.kd[i]),
+            "kv": float(self.kv[i]),
+            "max_speed": float(self.max_speed[i]),
+            "seed": None if self.seed is None else int(self.seed[i]),
+            "mission_time": float(self.mission_time[i]),
+            "timed_out": bool(self.timed_out[i]),
+            "stopped": bool(self.stopped[i]),
+            "visits": [
+                {"time": f(t), "distance": f(d)}
+                for t, d in zip(self.visit_time[i], self.visit_distance[i], strict=True)
+            ],
+            "vertices": [
+                {"reached": bool(r), "min_distance": f(d), "time": f(t)}
+                for r, d, t in zip(
+                    self.vertex_reached[i],
+                    self.vertex_distance[i],
+                    self.vertex_time[i],
+                    strict=True,
+                )
+            ],
+            "vertices_reached": int(self.vertices_reached[i]),
+            "score": float(self.score[i]),
+        }
+
+
+# ---------------------------------------------------------------------------------------------
+# The common clock: plugin updates, control ticks and slip boundaries
+# ---------------------------------------------------------------------------------------------
+
+_UPDATE, _TICK = 1, 2
+
+
+@dataclass(frozen=True)
+class _Clock:
+    times: np.ndarray  # event times (ns), increasing
+    kinds: np.ndarray  # bit set of _UPDATE / _TICK (0: a slip boundary, move only)
+    max_change: np.ndarray  # per event: the plugin's ramp limit at an update (m/s)
+    n_ticks: int  # ticks 0 .. n_ticks - 1 may command; tick n_ticks is the time limit
+    period_ns: int
+    limit_ns: int
+    sample_times: np.ndarray  # spawn (0) and every update, s
+
+
+def _clock(profile: Profile, dt: float, time_limit: float, cuts: Sequence[int]) -> _Clock:
+    period_ns = round(dt * NS_PER_S)
+    limit_ns = round(time_limit * NS_PER_S)
+    n_ticks = -(-limit_ns // period_ns)  # ticks k with k * period < limit command
+    end_ns = n_ticks * period_ns
+    # The plugin's schedule, exactly as Burger._schedule runs it.
+    up_ns = round(NS_PER_S / profile.update_rate)
+    phys_ns = round(NS_PER_S * profile.physics_step)
+
+    def schedule(last: int) -> int:
+        earliest = last + up_ns + 1
+        return -(-earliest // phys_ns) * phys_ns
+
+    events: dict[int, list] = {}
+    last, nxt = 0, schedule(0)
+    while nxt <= end_ns:
+        mc = profile.wheel_acceleration * (nxt - last) / NS_PER_S
+        events[nxt] = [_UPDATE, mc]
+        last += up_ns
+        nxt = schedule(last)
+    for k in range(n_ticks + 1):
+        t = k * period_ns
+        events.setdefault(t, [0, 0.0])[0] |= _TICK
+    for c in cuts:
+        if 0 < c < end_ns:
+            events.setdefault(int(c), [0, 0.0])
+    times = np.array(sorted(events), dtype=np.int64)
+    kinds = np.array([events[t][0] for t in times], dtype=np.int64)
+    max_change = np.array([events[t][1] for t in times])
+    upd = times[(kinds & _UPDATE) > 0]
+    return _Clock(
+        times=times,
+        kinds=kinds,
+        max_change=max_change,
+        n_ticks=n_ticks,
+        period_ns=period_ns,
+        limit_ns=limit_ns,
+        sample_times=np.concatenate([[0.0], upd / NS_PER_S]),
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# Vectorised pieces of the model
+# ---------------------------------------------------------------------------------------------
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    """``wrap_angle`` for arrays of unwrapped headings, to within an ulp of ``a``.
+
+    ``a - 2 pi q`` with ``q`` the nearest whole number of turns, in two steps (Cody and
+    Waite) so that ``q 2 pi`` adds no rounding of its own; then into [-pi, pi).
+    """
+    q = np.rint(a * (1.0 / _TWO_PI))
+    r = a - q * _C1
+    r -= q * _C2
+    return _wrap_small(r)
+
+
+def _wrap_small(a: np.ndarray) -> np.ndarray:
+    """``wrap_angle`` exactly for |a| < 3 pi (a heading difference); ``a`` is overwritten."""
+    hi = a >= _PI
+    if hi.any():
+        a[hi] -= _TWO_PI  # exact (Sterbenz)
+    lo = a < -_PI
+    if lo.any():
+        a[lo] += _TWO_PI
+    return a
+
+
+def _rotations(H: np.ndarray, H2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``exp(i h)`` and ``sin(h) / h`` for an array of half-angles ``h``.
+
+    Series for ``|h| <= 0.06`` (truncation errors below 5e-16 in sinc, 5e-15 in cos),
+    ``cos``/``sin`` beyond.
+    """
+    t = H2 * (1 / 5040)
+    np.subtract(1 / 120, t, out=t)
+    t *= H2
+    np.subtract(1 / 6, t, out=t)
+    t *= H2
+    sinc = np.subtract(1.0, t, out=t)
+    c = H2 * (1 / 40320)
+    np.subtract(1 / 720, c, out=c)
+    c *= H2
+    np.subtract(1 / 24, c, out=c)
+    c *= H2
+    np.subtract(0.5, c, out=c)
+    c *= H2
+    np.subtract(1.0, c, out=c)
+    E = np.empty(H.shape, dtype=np.complex128)
+    E.real = c
+    np.multiply(H, sinc, out=E.imag)
+    if H2.max() > _SERIES_LIMIT * _SERIES_LIMIT:
+        big = H2 > _SERIES_LIMIT * _SERIES_LIMIT
+        hb = H[big]
+        sinc[big] = np.sin(hb) / hb
+        E[big] = np.exp(1j * hb)
+    return E, sinc
+
+
+# ---------------------------------------------------------------------------------------------
+# The simulation of one part (a contiguous slice of the missions)
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass
+class _Config:
+    waypoints: np.ndarray  # (M, 2)
+    profile: Profile
+    geometry: Geometry
+    dt: float
+    time_limit: float
+    align_tolerance: float
+    stop_tolerance: float
+    tolerance: float
+    faults: Faults | None
+    chunk: int
+
+
+@dataclass
+class _Out:
+    mission_time: np.ndarray
+    timed_out: np.ndarray
+    stopped: np.ndarray
+    visit_time: np.ndarray
+    visit_distance: np.ndarray
+    vertex_reached: np.ndarray
+    vertex_distance: np.ndarray
+    vertex_time: np.ndarray
+    mission_ticks: int
+
+
+def _simulate(
+    cfg: _Config,
+    kp: np.ndarray,
+    kd: np.ndarray,
+    kv: np.ndarray,
+    vmax: np.ndarray,
+    seeds: np.ndarray | None,
+    progress: Callable[[int], None] | None = None,
+) -> _Out:
+    with np.errstate(all="ignore"):
+        return _Simulation(cfg, kp, kd, kv, vmax, seeds, progress).run()
+
+
+#: Per-mission state arrays with the mission along the last axis, compacted together.
+_COLUMNS = (
+    "ids",
+    "kp",
+    "kd",
+    "kv",
+    "vmax",
+    "x",
+    "y",
+    "th",
+    "z",
+    "G",
+    "J",
+    "A",
+    "cv",
+    "cw",
+    "index",
+    "phase",
+    "first",
+    "eprev",
+    "alive",
+    "ox",
+    "oy",
+    "oth",
+    "oG",
+    "started",
+    "pending",
+    "seg_start",
+    "kmin",
+    "in_prev",
+    "segmin",
+)
+
+
+class _Rows:
+    """The pieces of one tick interval: each row a length (s) and the wheels' mean speeds."""
+
+    def __init__(self, capacity: int, n: int) -> None:
+        self.length = np.empty((capacity, n))
+        self.mean = np.empty((capacity, 2, n))
+        self.count = 0
+
+    def add(self, length, mean) -> np.ndarray:
+        """Append a row; returns its mean-speed slot (filled from ``mean`` if given)."""
+        r = self.count
+        self.length[r] = length
+        if mean is not None:
+            self.mean[r] = mean
+        self.count = r + 1
+        return self.mean[r]
+
+
+class _Simulation:
+    """State of the active missions; the arrays shrink as missions end.
+
+    Between two control ticks the wheels do not depend on the pose, so each tick interval
+    runs in two phases: the wheel updates and the traction pieces of every segment, one
+    after the other (each piece a row: its length and the wheels' mean speeds), then the
+    pose along all the pieces at once (headings by cumulative sums, exactly as the model
+    adds them; directions by cumulative products of unit rotations; positions by
+    cumulative sums).
+    """
+
+    def __init__(self, cfg, kp, kd, kv, vmax, seeds, progress):
+        self.cfg = cfg
+        self.progress = progress
+        prof = cfg.profile
+        faults = cfg.faults
+        n = kp.shape[0]
+        self.N = n
+        wp = cfg.waypoints
+        self.M = wp.shape[0]
+        self.WX, self.WY = wp[:, 0].copy(), wp[:, 1].copy()
+        self.sep = cfg.geometry.wheel_separation
+        self.half_sep = 0.5 * self.sep
+        self.limit = prof.traction_limit
+        self.rule = prof.wheel_rule
+        # --- faults
+        self.scale = (1.0, 1.0)
+        self.slip = None
+        cuts: list[int] = []
+        self.noise = faults is not None and faults.has_noise
+        self.drops = faults is not None and faults.drop_probability > 0
+        if faults is not None and faults.has_slip:
+            self.scale = faults.wheel_scale
+            ep = faults.slip
+            if ep is not None and ep.duration > 0:
+                self.slip = (round(ep.start * NS_PER_S), round(ep.end * NS_PER_S), ep.scale)
+                cuts = [self.slip[0], self.slip[1]]
+        self.clock = _clock(prof, cfg.dt, cfg.time_limit, cuts)
+        # --- per-mission state
+        z = np.zeros(n)
+        self.ids = np.arange(n)
+        self.kp, self.kd, self.kv, self.vmax = kp, kd, kv, vmax
+        self.x, self.y, self.th = z.copy(), z.copy(), z.copy()
+        self.z = np.ones(n, dtype=np.complex128)  # exp(i th)
+        self.G = np.zeros((2, n))  # ground speeds of the left and right wheel (m/s)
+        self.J = np.zeros((2, n))  # joint (set) speeds
+        self.A = np.zeros((2, n))  # the plugin's accumulators
+        self.cv, self.cw = z.copy(), z.copy()  # held command (v, omega)
+        self.pipe = [(z.copy(), z.copy()) for _ in range(prof.command_latency)]
+        self.index = np.zeros(n, dtype=np.int64)
+        self.phase = np.zeros(n, dtype=np.int8)  # 0 turn, 1 drive, 2 done
+        self.first = np.ones(n, dtype=bool)
+        self.eprev = z.copy()
+        self.alive = np.ones(n, dtype=bool)
+        # delivered odometry: pose and the ground speeds the message's twist comes from
+        self.ox, self.oy, self.oth = z.copy(), z.copy(), z.copy()
+        self.oG = np.zeros((2, n))
+        self.settled = False  # last wheel update snapped every wheel to unchanged targets
+        self.targets: np.ndarray | None = None
+        # --- outputs, by original index
+        M = self.M
+        self.out_time = np.full(n, np.nan)
+        self.out_timed_out = np.zeros(n, dtype=bool)
+        self.out_stopped = np.zeros(n, dtype=bool)
+        self.visit_time = np.full((n, M), np.nan)
+        self.visit_dist = np.full((n, M), np.nan)
+        self.end_sample = np.full(n, -1, dtype=np.int64)
+        # --- the grader's bookkeeping
+        self.tol2 = cfg.tolerance * cfg.tolerance
+        self.started = np.zeros(n, dtype=bool)
+        self.in_prev = np.zeros((M, n), dtype=bool)
+        self.pending = np.zeros(n, dtype=bool)  # a segment starts at the next sample
+        self.segmin = np.full((M, n), np.inf)  # min d^2 since the segment began
+        self.seg_start = np.zeros(n, dtype=np.int64)
+        self.kmin = np.full(n, -1, dtype=np.int64)  # lowest vertex entering at the last sample
+        # per original mission: closed segments [(start, mins)], entries [(sample, vertex)]
+        self.segments: list[list] = [[] for _ in range(n)]
+        self.entries: list[list] = [[] for _ in range(n)]
+        self.start_index = np.full(n, -1, dtype=np.int64)
+        self.final_segmin = np.full((n, M), np.inf)
+        self.final_seg_start = np.zeros(n, dtype=np.int64)
+        self.bufx: list[np.ndarray] = []
+        self.bufy: list[np.ndarray] = []
+        self.buf_first = 0  # global index of the buffer's first sample
+        self.n_samples = 0  # samples so far (the spawn sample is number 0)
+        self.mission_ticks = 0
+        self.last_cmd_ns: int | None = None
+        # --- random streams (FaultStreams' layout, one generator pair per mission)
+        if self.noise or self.drops:
+            assert faults is not None and seeds is not None
+            self.std = np.asarray(faults.odom_noise, dtype=float)
+            self.p_drop = faults.drop_probability
+            self.rng_noise = []
+            self.rng_drop = []
+            for sd in seeds:
+                a, b = np.random.SeedSequence(int(sd)).spawn(2)
+                self.rng_noise.append(np.random.default_rng(a))
+                self.rng_drop.append(np.random.default_rng(b))
+            self.block = -1
+            self._draw_block(0)
+        # the spawn message (sample 0)
+        self._record_sample(self.x, self.y)
+        self._publish(0, self.x, self.y, self.th, self.G, read=True)
+
+    # -- random numbers --------------------------------------------------------------
+    def _draw_block(self, b: int) -> None:
+        n = self.ids.shape[0]
+        if self.noise:
+            self.noise_block = np.empty((n, BLOCK, 3))
+            for i, g in enumerate(self.rng_noise):
+                self.noise_block[i] = g.standard_normal((BLOCK, 3)) * self.std
+        if self.drops:
+            self.drop_block = np.empty((n, BLOCK), dtype=bool)
+            for i, g in enumerate(self.rng_drop):
+                self.drop_block[i] = g.random(BLOCK) < self.p_drop
+            if b == 0:
+                self.drop_block[:, 0] = False
+        self.block = b
+
+    # -- the robot, phase 1: wheels and traction pieces ------------------------------
+    def _scale_at(self, t_ns: int) -> tuple[float, float]:
+        s0, s1 = self.scale
+        if self.slip is not None and self.slip[0] <= t_ns < self.slip[1]:
+            s0, s1 = s0 * self.slip[2][0], s1 * self.slip[2][1]
+        return s0, s1
+
+    def _segment(self, t0_ns: int, dt_ns: int, rows: _Rows) -> None:
+        """Run the ground speeds over one segment between events, as rows of pieces."""
+        dt = dt_ns / NS_PER_S
+        J = self.J
+        s0, s1 = self._scale_at(t0_ns)
+        if (s0, s1) != (1.0, 1.0):
+            J = J * np.array([[s0], [s1]])
+        limit = self.limit
+        if limit is None:
+            self.G = J
+            rows.add(dt, J)
+            return
+        G = self.G
+        D = J - G
+        if not D.any():  # no wheel slips: one arc at the ground speeds
+            rows.add(dt, G)
+            return
+        tau = np.abs(D, out=D)
+        tau /= limit
+        np.minimum(tau, dt, out=tau)
+        e1 = tau.min(axis=0)
+        e2 = tau.max(axis=0)
+        for piece in (e1, e2 - e1, dt - e2):
+            if not piece.any():
+                continue  # empty for every mission: the model skips it
+            step = limit * piece
+            N = J - G
+            np.maximum(N, -step, out=N)
+            np.minimum(N, step, out=N)
+            N += G
+            mean = rows.add(piece, None)
+            np.add(G, N, out=mean)
+            mean *= 0.5
+            G = N
+        self.G = G
+
+    def _targets(self, t_ns: int) -> np.ndarray:
+        prof = self.cfg.profile
+        v, w = self.cv, self.cw
+        if self.pipe:
+            self.pipe.append((v, w))
+            v, w = self.pipe.pop(0)
+        if prof.command_timeout is not None and (
+            self.last_cmd_ns is None or t_ns - self.last_cmd_ns > prof.command_timeout * NS_PER_S
+        ):
+            v, w = np.zeros_like(v), np.zeros_like(w)
+        if prof.clamp:
+            g = self.cfg.geometry
+            v = np.minimum(np.maximum(v, -g.max_linear), g.max_linear)
+            w = np.minimum(np.maximum(w, -g.max_angular), g.max_angular)
+        half = self.half_sep * w
+        return np.stack((v - half, v + half))
+
+    def _update_wheels(self, t_ns: int, max_change: float) -> None:
+        prof = self.cfg.profile
+        if self.targets is None or self.pipe or prof.command_timeout is not None:
+            self.targets = self._targets(t_ns)
+            self.settled = False
+        elif self.settled:
+            return  # same targets, and the joints already hold them
+        T = self.targets
+        if self.rule == "none":
+            self.J = T
+            self.settled = True
+            return
+        D = T - self.J
+        snap = (np.abs(D) < 0.01).any(axis=0)
+        if snap.all():
+            self.J = T
+            self.settled = True
+            return
+        self.settled = False
+        step = np.maximum(D, -max_change, out=D)
+        np.minimum(step, max_change, out=step)
+        if self.rule == "plugin":
+            step *= ~snap  # the accumulators move only where the wheels ramp
+            self.A = self.A + step
+            self.J = np.where(snap, T, self.A)
+        else:  # simplified
+            self.J = np.where(snap, T, self.J + step)
+
+    # -- the robot, phase 2: the pose along the pieces -------------------------------
+    def _integrate(self, rows: _Rows) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Move every mission along its pieces; returns x, y, th after each piece (R+1 rows)."""
+        R = rows.count
+        n = self.x.shape[0]
+        P = rows.length[:R]
+        Mv = rows.mean[:R]
+        V = Mv[:, 0] + Mv[:, 1]
+        V *= 0.5
+        W = Mv[:, 1] - Mv[:, 0]
+        W /= self.sep
+        H = 0.5 * W
+        H *= P  # the model's half = 0.5 * omega * dt
+        H2 = H * H
+        E, sinc = _rotations(H, H2)
+        TH = np.empty((R + 1, n))
+        TH[0] = self.th
+        np.multiply(H, 2.0, out=TH[1:])
+        Z = self.z
+        D = np.empty((R, n), dtype=np.complex128)
+        XY = np.empty((2, R + 1, n))
+        XY[0, 0] = self.x
+        XY[1, 0] = self.y
+        for r in range(R):  # the model's order: one piece after the other
+            TH[r + 1] += TH[r]  # th + 2 half
+            np.multiply(Z, E[r], out=D[r])  # exp(i (th + half)): the chord's direction
+            Z = D[r] * E[r]  # exp(i th) after the piece
+        chord = V * P
+        chord *= sinc
+        np.multiply(chord, D.real, out=XY[0, 1:])
+        np.multiply(chord, D.imag, out=XY[1, 1:])
+        for r in range(R):
+            XY[:, r + 1] += XY[:, r]
+        self.x, self.y, self.th, self.z = XY[0, -1], XY[1, -1], TH[-1], Z
+        return XY[0], XY[1], TH
+
+    def _interval(self, events: list) -> None:
+        """Run the robot from one tick to the next: ``events`` are its (time, kind, ...)."""
+        rows = _Rows(3 * len(events), self.x.shape[0])
+        marks = []  # (row count, event) at each update
+        t_prev = self.t_ns
+        for t, kind, mc, u, read in events:
+            if t > t_prev:
+                self._segment(t_prev, t - t_prev, rows)
+                t_prev = t
+            if kind & _UPDATE:
+                marks.append((rows.count, self.G, u, read))
+                self._update_wheels(t, mc)
+        self.t_ns = t_prev
+        if rows.count:
+            X, Y, TH = self._integrate(rows)
+        else:
+            X, Y, TH = self.x[None], self.y[None], self.th[None]
+        for r, G, u, read in marks:
+            x, y = X[r], Y[r]
+            self._record_sample(x, y)
+            self._publish(u, x, y, TH[r], G, read=read)
+
+    def _publish(self, u: int, x, y, th, G, *, read: bool) -> None:
+        """Message number ``u`` (0 = spawn): what the controller receives."""
+        if not (read or self.drops):
+            return
+        th = _wrap(th)
+        if self.noise or self.drops:
+            b, r = divmod(u, BLOCK)
+            if b != self.block:
+                self._draw_block(b)
+        if self.noise:
+            nz = self.noise_block[:, r, :]
+            x = x + nz[:, 0]
+            y = y + nz[:, 1]
+            th = _wrap(th + nz[:, 2])
+        if self.drops:
+            keep = ~self.drop_block[:, r]
+            self.ox = np.where(keep, x, self.ox)
+            self.oy = np.where(keep, y, self.oy)
+            self.oth = np.where(keep, th, self.oth)
+            self.oG = np.where(keep, G, self.oG)
+        else:
+            self.ox, self.oy, self.oth, self.oG = x, y, th, G
+
+    # -- the navigator ---------------------------------------------------------------
+    def _control(self, now_ns: int) -> None:
+        cfg = self.cfg
+        alive = self.alive
+        og = self.oG
+        v_od = og[0] + og[1]
+        v_od *= 0.5
+        w_od = og[1] - og[0]
+        w_od /= self.sep
+        rest = np.abs(v_od) < STOPPED_SPEED
+        rest &= np.abs(w_od) < STOPPED_SPEED
+        done = self.phase == 2
+        stop = alive & done & rest
+        if stop.any():
+            self._finish(np.flatnonzero(stop), now_ns, stopped=True, rest=rest)
+        if now_ns >= self.clock.limit_ns:
+            live = np.flatnonzero(self.alive)
+            if live.size:
+                self._finish(live, now_ns, stopped=False, rest=rest)
+            return
+        alive = self.alive
+        self.mission_ticks += int(np.count_nonzero(alive))
+        idx = np.minimum(self.index, self.M - 1)
+        tx, ty = self.WX[idx], self.WY[idx]
+        dx = tx - self.ox
+        dy = ty - self.oy
+        dist = dx * dx
+        dist += dy * dy
+        np.sqrt(dist, out=dist)
+        reach = self.phase == 1
+        reach &= dist < cfg.stop_tolerance
+        reach &= alive
+        pd = alive & ~done
+        pd &= ~reach
+        e = _wrap_small(np.arctan2(dy, dx) - self.oth)
+        prev = np.where(self.first, 0.0, self.eprev)
+        omega = self.kp * e
+        omega += self.kd * (e - prev)
+        self.eprev = np.where(pd, e, self.eprev)
+        self.first &= ~pd
+        align = np.abs(e) < cfg.align_tolerance
+        align &= pd
+        align &= self.phase == 0
+        self.phase[align] = 1
+        drive = self.phase == 1
+        drive &= pd
+        v = np.minimum(self.kv * dist, self.vmax)
+        v *= drive
+        omega *= pd
+        if reach.any():
+            i = np.flatnonzero(reach)
+            j = self.index[i]
+            orig = self.ids[i]
+            self.visit_time[orig, j] = now_ns / NS_PER_S
+            self.visit_dist[orig, j] = np.hypot(tx[i] - self.x[i], ty[i] - self.y[i])
+            nxt = j + 1
+            self.index[i] = nxt
+            self.phase[i] = np.where(nxt == self.M, 2, 0).astype(np.int8)
+            self.first[i] = True
+        self.cv, self.cw = v, omega
+        self.last_cmd_ns = now_ns
+        self.targets = None
+
+    def _finish(self, i: np.ndarray, now_ns: int, *, stopped: bool, rest: np.ndarray) -> None:
+        orig = self.ids[i]
+        self.out_time[orig] = now_ns / NS_PER_S
+        self.out_stopped[orig] = True if stopped else rest[i]
+        self.out_timed_out[orig] = (not stopped) and now_ns >= self.clock.limit_ns
+        self.end_sample[orig] = self.n_samples - 1
+        self.alive[i] = False
+
+    # -- the grader's bookkeeping ----------------------------------------------------
+    def _record_sample(self, x: np.ndarray, y: np.ndarray) -> None:
+        if not self.bufx:
+            self.box = [x.copy(), x.copy(), y.copy(), y.copy()]
+        else:
+            box = self.box
+            np.minimum(box[0], x, out=box[0])
+            np.maximum(box[1], x, out=box[1])
+            np.minimum(box[2], y, out=box[2])
+            np.maximum(box[3], y, out=box[3])
+        self.bufx.append(x)
+        self.bufy.append(y)
+        self.n_samples += 1
+
+    def _samples(self, cols: np.ndarray, nvalid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Return the buffered samples of some columns, (S, c); inf after a column's end."""
+        X = np.stack([b[cols] for b in self.bufx])
+        Y = np.stack([b[cols] for b in self.bufy])
+        S = X.shape[0]
+        nv = nvalid[cols]
+        if (nv < S).any():
+            invalid = np.arange(S)[:, None] >= nv[None, :]
+            X[invalid] = np.inf
+            Y[invalid] = np.inf
+        return X, Y
+
+    def _grade_buffer(self) -> None:
+        """Fold the buffered samples into each mission's segments and vertex entries.
+
+        The bounding box of each column's samples tells, per vertex, whether the chunk stays
+        outside the tolerance, stays inside it, or may cross it, and whether it can come
+        closer than the segment's minimum so far. Only columns that may cross (or where a
+        segment starts) are checked sample by sample, and only columns that may improve a
+        minimum have their distances computed.
+        """
+        if not self.bufx:
+            return
+        S = len(self.bufx)
+        first = self.buf_first
+        n = self.ids.shape[0]
+        nvalid = np.full(n, S, dtype=np.int64)
+        ended = ~self.alive
+        if ended.any():
+            e = np.flatnonzero(ended)
+            nvalid[e] = np.clip(self.end_sample[self.ids[e]] - first + 1, 0, S)
+        xmin, xmax, ymin, ymax = self.box
+        tol2 = self.tol2
+        M = self.M
+        lb2 = np.empty((M, n))
+        ub2 = np.empty((M, n))
+        for k in range(M):
+            vx, vy = self.WX[k], self.WY[k]
+            ax, bx = xmin - vx, xmax - vx
+            ay, by = ymin - vy, ymax - vy
+            lx = np.maximum(np.maximum(ax, -bx), 0.0)
+            ly = np.maximum(np.maximum(ay, -by), 0.0)
+            lb2[k] = lx * lx + ly * ly
+            ux = np.maximum(np.abs(ax), np.abs(bx))
+            uy = np.maximum(np.abs(ay), np.abs(by))
+            ub2[k] = ux * ux + uy * uy
+        outside = lb2 >= tol2  # every sample outside the vertex's tolerance
+        inside = ub2 < tol2  # every sample inside
+        cross = ~outside & ~(inside & self.in_prev)
+        cand = self.pending | cross.any(axis=0)
+        not_started = ~self.started
+        if not_started.any():
+            far2 = np.maximum(
+                np.maximum(xmin * xmin, xmax * xmax), np.maximum(ymin * ymin, ymax * ymax)
+            )
+            cand |= not_started & (2.0 * far2 >= tol2)
+        cand &= nvalid > 0
+        ci = np.flatnonzero(cand)
+        if ci.size:
+            Xc, Yc = self._samples(ci, nvalid)
+            dx = Xc[:, None, :] - self.WX[None, :, None]
+            dy = Yc[:, None, :] - self.WY[None, :, None]
+            D2 = dx * dx
+            D2 += dy * dy  # (S, M, c)
+            inn = D2 < tol2
+            prev = np.concatenate([self.in_prev[None, :, ci], inn[:-1]], axis=0)
+            entering = (inn & ~prev).any(axis=(0, 1))
+            leave = (Xc * Xc + Yc * Yc) >= tol2  # distance from the spawn point (0, 0)
+            loud = self.pending[ci] | entering | (~self.started[ci] & leave.any(axis=0))
+            li = np.flatnonzero(loud)
+            if li.size:
+                self._grade_events(
+                    D2[:, :, li], inn[:, :, li], leave[:, li], ci[li], nvalid[ci[li]], first
+                )
+            qi = np.flatnonzero(~loud)
+            if qi.size:
+                cols = ci[qi]
+                self.segmin[:, cols] = np.minimum(self.segmin[:, cols], D2[:, :, qi].min(axis=0))
+                last = np.clip(nvalid[cols] - 1, 0, S - 1)
+                self.in_prev[:, cols] = inn[last, :, qi].T
+        # the other columns stay on one side of each tolerance: only minima can change
+        rest = ~cand
+        np.copyto(self.in_prev, inside & self.in_prev, where=rest[None, :])
+        for k in range(M):
+            need = lb2[k] < self.segmin[k]
+            need &= rest
+            cols = np.flatnonzero(need)
+            if cols.size == 0:
+                continue
+            X, Y = self._samples(cols, nvalid)
+            X -= self.WX[k]
+            Y -= self.WY[k]
+            X *= X
+            Y *= Y
+            X += Y
+            self.segmin[k, cols] = np.minimum(self.segmin[k, cols], X.min(axis=0))
+        self.bufx, self.bufy = [], []
+        self.buf_first = first + S
+
+    def _grade_events(self, D2, inn, leave, cols, nvalid, first) -> None:
+        """Sample-by-sample bookkeeping for the columns where a segment or entry happens."""
+        started = self.started[cols]
+        pending = self.pending[cols]
+        in_prev = self.in_prev[:, cols]
+        segmin = self.segmin[:, cols]
+        seg_start = self.seg_start[cols]
+        kmin = self.kmin[cols]
+        orig = self.ids[cols]
+        vrow = np.arange(self.M)[:, None]
+        for s in range(D2.shape[0]):
+            ok = s < nvalid
+            if not ok.any():
+                break
+            g = first + s
+            d2 = D2[s]
+            new_start = ok & ~started & leave[s]
+            boundary = ok & (pending | new_start)
+            if boundary.any():
+                for c in np.flatnonzero(boundary):
+                    self.segments[orig[c]].append((int(seg_start[c]), segmin[:, c].copy()))
+                    if new_start[c]:
+                        self.start_index[orig[c]] = g
+                seg_start = np.where(boundary, g, seg_start)
+                segmin = np.where(boundary, np.inf, segmin)
+            started |= new_start
+            inn_s = inn[s] & started
+            # A run entry is a possible first hit. At a segment start w = r + 1 (after a hit
+            # of vertex k at r) a chain then searches the vertices after k from w: those
+            # already inside their tolerance are hit at w, so they count as entering there.
+            # (At the start every vertex may be searched.) The vertex index rises along such
+            # a cascade, so it ends.
+            pseudo = boundary & (vrow > kmin[None, :])
+            entry = inn_s & (~in_prev | pseudo)
+            segmin = np.where(ok, np.minimum(segmin, d2), segmin)
+            if entry.any():
+                vs, cs = np.nonzero(entry)
+                for v, c in zip(vs.tolist(), cs.tolist(), strict=True):
+                    self.entries[orig[c]].append((g, v))
+            has = entry.any(axis=0)
+            kmin = np.where(has, np.argmax(entry, axis=0), -1)
+            pending = np.where(ok, has, pending)
+            in_prev = np.where(ok, inn_s, in_prev)
+        self.started[cols] = started
+        self.pending[cols] = pending
+        self.in_prev[:, cols] = in_prev
+        self.segmin[:, cols] = segmin
+        self.seg_start[cols] = seg_start
+        self.kmin[cols] = kmin
+
+    def _compact(self) -> None:
+        """Drop the missions that have ended (after their samples are graded)."""
+        if self.alive.all():
+            return
+        gone = np.flatnonzero(~self.alive)
+        orig = self.ids[gone]
+        self.final_segmin[orig] = self.segmin[:, gone].T
+        self.final_seg_start[orig] = self.seg_start[gone]
+        keep = np.flatnonzero(self.alive)
+        for name in _COLUMNS:
+            setattr(self, name, getattr(self, name)[..., keep])
+        self.pipe = [(a[keep], b[keep]) for a, b in self.pipe]
+        if self.targets is not None:
+            self.targets = self.targets[:, keep]
+        if self.noise:
+            self.noise_block = self.noise_block[keep]
+            self.rng_noise = [self.rng_noise[i] for i in keep]
+        if self.drops:
+            self.drop_block = self.drop_block[keep]
+            self.rng_drop = [self.rng_drop[i] for i in keep]
+
+    # -- the loop --------------------------------------------------------------------
+    def run(self) -> _Out:
+        clock = self.clock
+        times = clock.times.tolist()
+        kinds = clock.kinds.tolist()
+        mcs = clock.max_change.tolist()
+        # group the events by tick interval; mark the update each tick reads
+        intervals: list[list] = []
+        current: list = []
+        u = 0
+        last_update = None
+        for t, kind, mc in zip(times, kinds, mcs, strict=True):
+            if kind & _UPDATE:
+                u += 1
+                last_update = [t, kind, mc, u, False]
+                current.append(last_update)
+            elif t > 0:
+                current.append([t, kind, mc, 0, False])
+            if kind & _TICK:
+                if last_update is not None:
+                    last_update[4] = True
+                if t > 0:
+                    intervals.append(current)
+                current = []
+        self.t_ns = 0
+        chunk = self.cfg.chunk
+        ticks_since = 0
+        reported = 0
+        self._control(0)
+        for k, events in enumerate(intervals, start=1):
+            self._interval([tuple(e) for e in events])
+            t = events[-1][0]
+            self._control(t)
+            ticks_since += 1
+            if ticks_since >= chunk or not self.alive.any():
+                self._grade_buffer()
+                self._compact()
+                # keep exp(i th) in step with the heading itself
+                self.z = np.exp(1j * self.th)
+                ticks_since = 0
+                if self.progress is not None:
+                    self.progress(k - reported)
+                    reported = k
+            if self.ids.shape[0] == 0:
+                break
+        self._grade_buffer()
+        self._compact()
+        if self.progress is not None:
+            self.progress(clock.n_ticks - reported)
+        return self._results()
+
+    # -- the grader's verdict from the bookkeeping ------------------------------------
+    def _results(self) -> _Out:
+        n, M = self.N, self.M
+        tol2 = self.tol2
+        st = self.clock.sample_times
+        reached = np.zeros((n, M), dtype=bool)
+        vdist = np.full((n, M), np.inf)
+        vtime = np.full((n, M), np.nan)
+        closest = np.full((n, M), np.inf)
+        for i in range(n):
+            segs = [*self.segments[i], (int(self.final_seg_start[i]), self.final_segmin[i])]
+            starts = np.array([s for s, _ in segs])
+            mins = np.array([m for _, m in segs])  # (nseg, M)
+            closest[i] = mins.min(axis=0)
+            w = int(self.start_index[i])
+            if w < 0:
+                continue
+            # suffix minima over segments: min d^2 from segment j to the end
+            suffix = np.minimum.accumulate(mins[::-1], axis=0)[::-1]
+            ent = self.entries[i]
+            for k in range(M):
+                j = int(np.searchsorted(starts, w))  # w is always a segment start
+                vdist[i, k] = suffix[j, k] if j < len(segs) else np.inf
+                hit = min((g for g, v in ent if v == k and g >= w), default=None)
+                if hit is not None:
+                    reached[i, k] = True
+                    vtime[i, k] = st[hit]
+                    w = hit + 1
+                    if w > self.end_sample[i]:
+                        # the window is empty: later vertices have nothing to search
+                        for kk in range(k + 1, M):
+                            vdist[i, kk] = np.inf
+                        break
+        del tol2
+        vdist = np.sqrt(vdist)
+        visit_dist = np.where(np.isnan(self.visit_time), np.sqrt(closest), self.visit_dist)
+        return _Out(
+            mission_time=self.out_time,
+            timed_out=self.out_timed_out,
+            stopped=self.out_stopped,
+            visit_time=self.visit_time,
+            visit_distance=visit_dist,
+            vertex_reached=reached,
+            vertex_distance=vdist,
+            vertex_time=vtime,
+            mission_ticks=self.mission_ticks,
+        )
+
+
+# ---------------------------------------------------------------------------------------------
+# Public entry point
+# ---------------------------------------------------------------------------------------------
+
+
+def _gain_array(name: str, value: ArrayLike) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a number or an array of numbers, not {value!r}") from None
+    if arr.size and not np.all(np.isfinite(arr)):
+        bad = arr.ravel()[~np.isfinite(arr.ravel())][0]
+        raise InputError(f"{name} must be finite everywhere, found {bad}")
+    return arr
+
+
+def _run_part(args: tuple) -> _Out:
+    cfg, kp, kd, kv, vmax, seeds = args
+    return _simulate(cfg, kp, kd, kv, vmax, seeds)
+
+
+def run_batch(
+    kp: ArrayLike,
+    kd: ArrayLike,
+    *,
+    kv: ArrayLike = DEFAULT_GAINS.kv,
+    max_speed: ArrayLike = DEFAULT_GAINS.max_speed,
+    waypoints: Sequence[tuple[float, float]] = SQUARE,
+    profile: str | Profile = "gazebo",
+    dt: float = 1.0 / CONTROL_RATE,
+    time_limit: float = TIME_LIMIT,
+    faults: Faults | None = None,
+    seeds: ArrayLike | None = None,
+    align_tolerance: float = DEFAULT_GAINS.align_tolerance,
+    stop_tolerance: float = DEFAULT_GAINS.stop_tolerance,
+    tolerance: float = TOLERANCE,
+    geometry: Geometry = BURGER,
+    chunk: int = 32,
+    workers: int = 1,
+    progress: bool | Callable[[int], None] = False,
+    **profile_options: object,
+) -> BatchResult:
+    """Fly the waypoint mission for many gain sets (and fault seeds) at once.
+
+    Parameters
+    ----------
+    kp, kd : array_like
+        Heading PD gains, broadcast against each other and ``kv``, ``max_speed``, ``seeds``;
+        the result has one row per element of the broadcast shape (flattened, C order).
+    kv : array_like, optional
+        Distance P gain(s) (m/s per m).
+    max_speed : array_like, optional
+        Cap(s) on the forward speed command (m/s).
+    waypoints : sequence of (x, y), optional
+        Waypoints (m); the assignment's square by default.
+    profile : str or Profile, optional
+        ``"gazebo"`` (default) or ``"burger"``, or a :class:`~turtlesim2d.model.Profile`.
+    dt : float, optional
+        Control period (s).
+    time_limit : float, optional
+        Simulated time after which a run is ended (s).
+    faults : Faults, optional
+        Noise, drops and slip applied to every mission (latency is not vectorised).
+    seeds : array_like of int, optional
+        Fault seed of each mission (default: ``faults.seed`` for all).
+    align_tolerance, stop_tolerance : float, optional
+        The navigator's thresholds (rad, m).
+    tolerance : float, optional
+        The grader's tolerance (m).
+    geometry : Geometry, optional
+        Wheel geometry and limits.
+    chunk : int, optional
+        Ticks between compactions and grading passes (default 32).
+    workers : int, optional
+        Processes to split the missions over (default 1; each part needs at least a few
+        hundred missions to pay for its process).
+    progress : bool or callable, optional
+        True shows a tqdm bar (ticks of simulated time); a callable receives tick increments.
+    **profile_options
+        Profile options to change (see :func:`~turtlesim2d.model.get_profile`).
+
+    Returns
+    -------
+    BatchResult
+        One row per mission.
+
+    Raises
+    ------
+    InputError
+        For non-finite gains, bad waypoints, profile, faults with latency, or tolerances.
+
+    Examples
+    --------
+    >>> r = run_batch([2.0, 25.0], 0.5, profile="burger")
+    >>> r.vertices_reached.tolist(), r.timed_out.tolist()
+    ([4, 4], [False, False])
+    """
+    t_start = time.perf_counter()
+    prof = get_profile(profile, **profile_options)
+    wp = np.array(validate_waypoints(waypoints), dtype=float)
+    if not (isinstance(dt, int | float) and math.isfinite(dt) and dt > 0):
+        raise InputError(f"dt must be a positive number of seconds, not {dt!r}")
+    if not (isinstance(time_limit, int | float) and math.isfinite(time_limit) and time_limit > 0):
+        raise InputError(f"time_limit must be a positive number of seconds, not {time_limit!r}")
+    Gains(align_tolerance=align_tolerance, stop_tolerance=stop_tolerance)  # validates
+    if not (isinstance(tolerance, int | float) and math.isfinite(tolerance) and tolerance > 0):
+        raise InputError(f"tolerance must be a positive number of metres, not {tolerance!r}")
+    if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
+        raise InputError(f"chunk must be a whole number of ticks >= 1, not {chunk!r}")
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InputError(f"workers must be a whole number >= 1, not {workers!r}")
+    if faults is not None:
+        if not isinstance(faults, Faults):
+            raise InputError(f"faults must be a turtlesim2d.faults.Faults, not {faults!r}")
+        if (
+            faults.command_latency
+            or faults.command_latency_ticks
+            or faults.odometry_latency
+            or faults.odometry_latency_ticks
+        ):
+            raise InputError(
+                "run_batch does not vectorise command or odometry latency: run those missions "
+                "with run_mission(robot=FaultyBurger(profile, faults=...))"
+            )
+    arrays = [
+        _gain_array(n, a) for n, a in (("kp", kp), ("kd", kd), ("kv", kv), ("max_speed", max_speed))
+    ]
+    seed_arr = None
+    if seeds is not None:
+        seed_arr = np.asarray(seeds)
+        if seed_arr.size and (
+            not np.issubdtype(seed_arr.dtype, np.integer) or (seed_arr < 0).any()
+        ):
+            raise InputError("seeds must be whole numbers >= 0")
+        arrays.append(seed_arr)
+    try:
+        shaped = np.broadcast_arrays(*arrays)
+    except ValueError:
+        shapes = ", ".join(str(np.shape(a)) for a in arrays)
+        raise InputError(
+            f"kp, kd, kv, max_speed (and seeds) must broadcast to one shape, got {shapes}"
+        ) from None
+    flat = [np.ascontiguousarray(a).ravel() for a in shaped]
+    kp_f, kd_f, kv_f, vmax_f = (a.astype(float) for a in flat[:4])
+    if np.any(vmax_f <= 0):
+        raise InputError("max_speed must be positive")
+    n = kp_f.shape[0]
+    if faults is not None and (faults.has_noise or faults.drop_probability > 0):
+        seeds_f = flat[4].astype(np.int64) if seed_arr is not None else np.full(n, faults.seed)
+    else:
+        seeds_f = flat[4].astype(np.int64) if seed_arr is not None else None
+    cfg = _Config(
+        waypoints=wp,
+        profile=prof,
+        geometry=geometry,
+        dt=float(dt),
+        time_limit=float(time_limit),
+        align_tolerance=float(align_tolerance),
+        stop_tolerance=float(stop_tolerance),
+        tolerance=float(tolerance),
+        faults=faults,
+        chunk=chunk,
+    )
+    parts = max(1, min(workers, n // _MIN_PER_WORKER))
+    bar = None
+    callback: Callable[[int], None] | None = None
+    if progress is True:
+        from tqdm.auto import tqdm
+
+        n_ticks = -(-round(time_limit * NS_PER_S) // round(dt * NS_PER_S))
+        bar = tqdm(total=n_ticks, unit="tick", desc=f"{n} missions", leave=False)
+        callback = bar.update
+    elif callable(progress):
+        callback = progress
+    try:
+        if parts == 1:
+            out = _simulate(cfg, kp_f, kd_f, kv_f, vmax_f, seeds_f, callback)
+            outs = [out]
+        else:
+            outs = _parallel(cfg, kp_f, kd_f, kv_f, vmax_f, seeds_f, parts, callback)
+    finally:
+        if bar is not None:
+            bar.close()
+    cat = {
+        name: np.concatenate([getattr(o, name) for o in outs])
+        for name in (
+            "mission_time",
+            "timed_out",
+            "stopped",
+            "visit_time",
+            "visit_distance",
+            "vertex_reached",
+            "vertex_distance",
+            "vertex_time",
+        )
+    }
+    wall = time.perf_counter() - t_start
+    stats = {
+        "missions": n,
+        "wall_time_s": wall,
+        "missions_per_s": n / wall if wall > 0 else math.inf,
+        "mission_ticks": int(sum(o.mission_ticks for o in outs)),
+        "workers": parts,
+        "state_bytes_estimate": int(
+            n * (2048 + chunk * 3 * 2 * 8) + (n * BLOCK * 4 * 8 if seeds_f is not None else 0)
+        ),
+    }
+    return BatchResult(
+        kp=kp_f,
+        kd=kd_f,
+        kv=kv_f,
+        max_speed=vmax_f,
+        seed=seeds_f,
+        waypoints=tuple((float(x), float(y)) for x, y in wp),
+        profile=prof,
+        faults=faults,
+        tolerance=float(tolerance),
+        stats=stats,
+        **cat,
+    )
+
+
+def _parallel(cfg, kp, kd, kv, vmax, seeds, parts, callback) -> list[_Out]:
+    """Run contiguous parts of the missions in worker processes (results in order)."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    bounds = np.linspace(0, kp.shape[0], parts + 1).astype(int)
+    jobs = [
+        (cfg, kp[a:b], kd[a:b], kv[a:b], vmax[a:b], None if seeds is None else seeds[a:b])
+        for a, b in itertools.pairwise(bounds)
+    ]
+    methods = mp.get_all_start_methods()
+    ctx = mp.get_context("fork" if "fork" in methods else "spawn")
+    with ProcessPoolExecutor(max_workers=parts, mp_context=ctx) as pool:
+        futures = [pool.submit(_run_part, job) for job in jobs]
+        outs = []
+        for f in futures:
+            outs.append(f.result())
+    if callback is not None:
+        callback(-(-round(cfg.time_limit * NS_PER_S) // round(cfg.dt * NS_PER_S)))
+    return outs
