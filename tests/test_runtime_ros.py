@@ -37,10 +37,14 @@ def alive(pid):
 
 
 def leftovers(result):
-    """Processes of the run still alive, and any process still using the run's master port."""
+    """Processes of the run still alive: the ones it started, and any naming its port or folder.
+
+    (Only this run's: other ROS grades may be running on the machine at the same time.)
+    """
     extra = result.details
     left = [name for name, pid in extra["pids"].items() if alive(pid)]
     port = f"-p {extra['port']}"
+    run_dir = extra["run_dir"]
     for entry in Path("/proc").iterdir():
         if not entry.name.isdigit():
             continue
@@ -48,7 +52,7 @@ def leftovers(result):
             cmd = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
         except OSError:
             continue
-        if ("rosmaster" in cmd and port in cmd) or "turtlesim2d-ros-" in cmd:
+        if ("rosmaster" in cmd and cmd.rstrip().endswith(port)) or run_dir in cmd:
             if alive(int(entry.name)):
                 left.append(cmd)
     return left

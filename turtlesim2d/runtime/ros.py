@@ -286,6 +286,7 @@ def run_ros(
             "left_running": left,
             "pids": {name: p.pid for name, p in procs},
             "port": port,
+            "run_dir": str(tmpdir),
         }
         if info.get("status") is None and node_err.strip():
             extra["notes"] = ["the simulator node failed: " + traceback_tail(node_err, 3)]

@@ -478,7 +478,25 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def _bare_packages() -> None:
+    """Make ``turtlesim2d`` and ``turtlesim2d.runtime`` importable without their __init__.
+
+    The node runs under Debian's Python, which has numpy 1.24 and rospy but not the kit's
+    other dependencies; it needs only :mod:`turtlesim2d.model` and
+    :mod:`turtlesim2d.runtime.common`, so the packages' own imports are skipped.
+    """
+    import types
+
+    here = Path(__file__).resolve().parent
+    for name, path in (("turtlesim2d", here.parent), ("turtlesim2d.runtime", here)):
+        if name not in sys.modules:
+            module = types.ModuleType(name)
+            module.__path__ = [str(path)]
+            sys.modules[name] = module
+
+
 if __name__ == "__main__":
     here = str(Path(__file__).resolve().parent)
     sys.path[:] = [p for p in sys.path if p and Path(p).resolve() != Path(here)]
+    _bare_packages()
     sys.exit(main())
