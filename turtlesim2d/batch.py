@@ -1103,9 +1103,19 @@ def _gain_array(name: str, value: ArrayLike) -> np.ndarray:
     return arr
 
 
+_PROGRESS_QUEUE = None  # set in worker processes that report progress
+
+
+def _init_worker(queue) -> None:
+    global _PROGRESS_QUEUE
+    _PROGRESS_QUEUE = queue
+
+
 def _run_part(args: tuple) -> _Out:
     cfg, kp, kd, kv, vmax, seeds = args
-    return _simulate(cfg, kp, kd, kv, vmax, seeds)
+    queue = _PROGRESS_QUEUE
+    callback = None if queue is None else queue.put
+    return _simulate(cfg, kp, kd, kv, vmax, seeds, callback)
 
 
 def run_batch(
@@ -1310,22 +1320,54 @@ def run_batch(
 
 
 def _parallel(cfg, kp, kd, kv, vmax, seeds, parts, callback) -> list[_Out]:
-    """Run contiguous parts of the missions in worker processes (results in order)."""
+    """Run contiguous parts of the missions in worker processes (results in order).
+
+    Each worker reports the ticks it has simulated through a queue; the callback receives
+    their mean, so that a bar over the simulated time fills once.
+    """
     import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
+    import queue as queue_module
+    import sys
+    from concurrent.futures import ProcessPoolExecutor, wait
 
     bounds = np.linspace(0, kp.shape[0], parts + 1).astype(int)
     jobs = [
         (cfg, kp[a:b], kd[a:b], kv[a:b], vmax[a:b], None if seeds is None else seeds[a:b])
         for a, b in itertools.pairwise(bounds)
     ]
+    # fork is the fastest start; Python 3.12+ warns about forking a threaded process, so
+    # use the fork server there.
     methods = mp.get_all_start_methods()
-    ctx = mp.get_context("fork" if "fork" in methods else "spawn")
-    with ProcessPoolExecutor(max_workers=parts, mp_context=ctx) as pool:
+    if "fork" in methods and sys.version_info < (3, 12):
+        ctx = mp.get_context("fork")
+    elif "forkserver" in methods:
+        ctx = mp.get_context("forkserver")
+    else:
+        ctx = mp.get_context("spawn")
+    q = ctx.Queue() if callback is not None else None
+    done_ticks = 0.0
+    reported = 0
+    with ProcessPoolExecutor(
+        max_workers=parts, mp_context=ctx, initializer=_init_worker, initargs=(q,)
+    ) as pool:
         futures = [pool.submit(_run_part, job) for job in jobs]
-        outs = []
-        for f in futures:
-            outs.append(f.result())
+        pending = set(futures)
+        while pending:
+            _, pending = wait(pending, timeout=0.2)
+            if q is None:
+                continue
+            try:
+                while True:
+                    done_ticks += q.get_nowait() / parts
+            except queue_module.Empty:
+                pass
+            step = int(done_ticks) - reported
+            if step > 0:
+                callback(step)
+                reported += step
+        outs = [f.result() for f in futures]
     if callback is not None:
-        callback(-(-round(cfg.time_limit * NS_PER_S) // round(cfg.dt * NS_PER_S)))
+        total = -(-round(cfg.time_limit * NS_PER_S) // round(cfg.dt * NS_PER_S))
+        if total > reported:
+            callback(total - reported)
     return outs

@@ -7,6 +7,9 @@
     Grade a ``trajectory.csv`` with the seed's rubric; or run a student's ``closed_loop.py``
     unmodified (in-process, or ``--ros`` against real ROS 1) and grade its ground truth; or
     do that for every script of a folder.
+``turtlesim2d sweep --kp START STOP N --kd START STOP N``
+    Fly the square for a whole (Kp, Kd) grid at once and map mission time, worst vertex error
+    and score, with the Jury boundary of the linear heading loop (``-o sweep.png``).
 
 Every subcommand takes ``--json`` for one JSON object on stdout. Bad input prints one line
 naming the problem and exits with status 2, without a traceback.
@@ -254,6 +257,61 @@ def _cmd_grade(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from turtlesim2d.sweep import DATA_SUFFIXES, FIGURE_SUFFIXES, sweep
+
+    outputs = [Path(p) for p in args.output or []]
+    for out in outputs:
+        if out.suffix.lower() not in DATA_SUFFIXES + FIGURE_SUFFIXES:
+            raise InputError(
+                f"-o {out}: the file must end in {', '.join(DATA_SUFFIXES + FIGURE_SUFFIXES)}"
+            )
+    if any(o.suffix.lower() in FIGURE_SUFFIXES for o in outputs):
+        import matplotlib
+
+        matplotlib.use("Agg")
+    result = sweep(
+        kp=args.kp,
+        kd=args.kd,
+        kv=args.kv,
+        max_speed=args.max_speed,
+        profile=args.profile,
+        workers=args.workers,
+        progress=False if args.no_progress else None,
+    )
+    written = [result.save(out) for out in outputs]
+    summary = result.summary()
+    if args.json:
+        data = result.to_dict()
+        data["files"] = [str(p) for p in written]
+        _print_json(data)
+        return 0
+    k, d = result.kp, result.kd
+    print(
+        f"Sweep of {summary['missions']} square missions, profile {args.profile!r}: "
+        f"Kp {k[0]:g}..{k[-1]:g} ({k.size}), Kd {d[0]:g}..{d[-1]:g} ({d.size}), "
+        f"Kv={args.kv:g}, max speed {args.max_speed:g} m/s"
+    )
+    print(
+        f"{summary['passed']} pass (4/4 vertices on time), {summary['timed_out']} time out; "
+        f"inside the Jury region of the linear loop: {summary['passed_inside_jury']} pass, "
+        f"{summary['failed_inside_jury']} fail; outside it {summary['passed_outside_jury']} pass"
+    )
+    best = summary["fastest"]
+    if best:
+        print(
+            f"fastest pass: Kp={best['kp']:.3g}, Kd={best['kd']:.3g} in "
+            f"{best['mission_time']:.1f} s (worst vertex {best['worst_error']:.3f} m)"
+        )
+    print(
+        f"{summary['wall_time_s']:.2f} s wall, {summary['missions_per_s']:.0f} missions/s, "
+        f"{result.batch.stats['workers']} process(es)"
+    )
+    for path in written:
+        print(f"wrote {path}")
+    return 0
+
+
 def _seed(text: str) -> int:
     """Parse a whole number >= 0 for ``--seed``."""
     try:
@@ -378,6 +436,51 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--json", action="store_true", help="print one JSON object")
     _add_robust_arguments(g)
     g.set_defaults(func=_cmd_grade)
+
+    w = sub.add_parser(
+        "sweep", help="fly the square for a (Kp, Kd) grid and map time, error and score"
+    )
+    w.add_argument(
+        "--kp",
+        type=_number,
+        nargs=3,
+        metavar=("START", "STOP", "N"),
+        default=[0.5, 20.0, 40],
+        help="Kp grid (default 0.5 20 40)",
+    )
+    w.add_argument(
+        "--kd",
+        type=_number,
+        nargs=3,
+        metavar=("START", "STOP", "N"),
+        default=[-2.0, 8.0, 40],
+        help="Kd grid (default -2 8 40)",
+    )
+    w.add_argument(
+        "--kv", type=_number, default=DEFAULT_GAINS.kv, help="distance P gain, 1/s (%(default)s)"
+    )
+    w.add_argument(
+        "--max-speed",
+        type=_number,
+        default=DEFAULT_GAINS.max_speed,
+        help="speed cap, m/s (%(default)s)",
+    )
+    w.add_argument(
+        "--profile", choices=sorted(PROFILES), default="gazebo", help="robot (%(default)s)"
+    )
+    w.add_argument(
+        "-o",
+        "--output",
+        action="append",
+        metavar="FILE",
+        help="write the maps: .png/.pdf/.svg figure, .csv/.json/.npz data (repeatable)",
+    )
+    w.add_argument(
+        "--workers", type=int, default=None, help="processes (default: up to 2 for big grids)"
+    )
+    w.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    w.add_argument("--json", action="store_true", help="print one JSON object")
+    w.set_defaults(func=_cmd_sweep)
     return parser
 
 
