@@ -152,10 +152,10 @@ def test_plugin_stale_accumulator_makes_the_wheel_jump():
         robot.advance_to(2 * NS_PER_S)  # ramp to 0.5: accumulators hold 0.5
         for k in range(100):  # creep down by 5 mm/s an update: each one snaps
             robot.command(0.5 - 0.005 * (k + 1), 0.0)
-            robot.advance_to(robot._next_update_ns)
+            robot.advance_to(robot.next_update_ns)
         assert robot.joint_speeds == pytest.approx((0.0, 0.0), abs=1e-12)
         robot.command(0.3, 0.0)
-        robot.advance_to(robot._next_update_ns)
+        robot.advance_to(robot.next_update_ns)
         return robot.joint_speeds[0]
 
     step = 0.034  # 1 m/s^2 times the 34 ms since the last nominal update (at most)
@@ -210,7 +210,7 @@ def test_burger_reset_zeroes_the_odometry():
         robot.advance_to((k + 1) * 100_000_000)
     robot.reset()
     robot.advance_to(robot.time_ns + 1)  # odometry is published at the next update
-    robot.advance_to(robot._next_update_ns - 1)
+    robot.advance_to(robot.next_update_ns - 1)
     before = robot.pose
     for _ in range(10):
         robot.command(0.2, 0.0)

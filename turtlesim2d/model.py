@@ -459,6 +459,11 @@ class Burger:
         return self._x, self._y, self._theta
 
     @property
+    def next_update_ns(self) -> int:
+        """Simulated time of the next wheel update and odometry message (ns)."""
+        return self._next_update_ns
+
+    @property
     def ground_speeds(self) -> tuple[float, float]:
         """Present speeds of the left and right wheel over the ground (m/s)."""
         return self._ground[0], self._ground[1]

@@ -216,7 +216,7 @@ class World:
         sim = self.sim
         self.last_progress = time.monotonic()
         target = min(self.sleepers.values(), default=INF)
-        nxt = sim._next_update_ns
+        nxt = sim.next_update_ns
         if nxt < target:
             target = nxt
         for timer in self.timers:
