@@ -167,3 +167,21 @@ def test_finished_missions_stop_costing_ticks():
 def test_bad_input_is_named(kwargs, message):
     with pytest.raises(InputError, match=message):
         run_batch(**kwargs)
+
+
+def test_one_faults_per_mission():
+    faults = [
+        Faults(odom_noise=(0.03, 0.03, 0.01), seed=4),
+        Faults(wheel_scale=(1.0, 0.9)),
+        Faults(drop_probability=0.4, seed=2),
+        Faults(),
+    ]
+    batch = run_batch(2.5, 0.5, faults=faults * 2, kv=np.repeat([1.0, 0.7], 4))
+    assert batch.faults == tuple(faults * 2)
+    for i, f in enumerate(faults * 2):
+        kv = 1.0 if i < 4 else 0.7
+        assert_same(batch, i, *single(2.5, 0.5, kv=kv, robot=FaultyBurger("gazebo", faults=f)))
+    with pytest.raises(InputError, match="same slip episode"):
+        run_batch(2.0, 0.5, faults=[Faults(slip=SlipEpisode(1.0, 1.0)), Faults()])
+    with pytest.raises(InputError, match="must broadcast"):
+        run_batch([1.0, 2.0, 3.0], 0.5, faults=[Faults(), Faults()])

@@ -214,3 +214,62 @@ def test_bad_slip_episode_and_robot_input():
 
 def test_is_a_burger():
     assert isinstance(FaultyBurger(), Burger)
+
+
+# -- the open-loop script against the closed loop (turtlesim2d.disturbances) -------------------
+
+
+@pytest.fixture(scope="module")
+def script():
+    from turtlesim2d.disturbances import tune_open_loop
+
+    return tune_open_loop()
+
+
+def test_tuned_open_loop_passes_the_nominal_square_only(script):
+    from turtlesim2d.disturbances import run_open_loop
+
+    nominal = run_open_loop(script)
+    assert nominal.passed and max(nominal.distances) < 0.05
+    slipping = run_open_loop(script, faults=Faults(wheel_scale=(1.0, 0.98)))
+    assert not slipping.passed and max(slipping.distances) > 0.5
+    # it never reads odometry: noise and drops change nothing
+    noisy = run_open_loop(script, faults=Faults(odom_noise=(0.1, 0.1, 0.1), drop_probability=0.5))
+    np.testing.assert_array_equal(noisy.trajectory.x, nominal.trajectory.x)
+
+
+def test_closed_loop_passes_every_fault_case_the_open_loop_fails_some(script):
+    from turtlesim2d.disturbances import FAULT_CASES, compare_under_faults, format_comparison
+
+    outcomes = compare_under_faults(script=script)
+    closed = [o for o in outcomes if o.loop == "closed"]
+    open_ = [o for o in outcomes if o.loop == "open"]
+    assert [o.case for o in closed] == list(FAULT_CASES)
+    assert all(o.passed for o in closed)
+    failed = {o.case for o in open_ if not o.passed}
+    assert {"right wheel slips 2 %", "both wheels slip 5 %"} <= failed
+    assert "odometry noise 5 cm" not in failed
+    table = format_comparison(outcomes)
+    assert "right wheel slips 2 %" in table and "*" in table
+    assert outcomes[0].to_dict()["loop"] == "closed"
+
+
+def test_pass_map_shapes_and_the_open_loop_column(script):
+    from turtlesim2d.disturbances import pass_map
+
+    m = pass_map(slip=(1.0, 0.98), noise=(0.0, 0.02), seeds=2, script=script)
+    assert np.array(m["closed_pass_rate"]).shape == (2, 2)
+    assert m["closed_pass_rate"][0][0] == 1.0
+    assert m["open_passed"] == [True, False]
+
+
+def test_open_loop_script_checks_its_steps():
+    from turtlesim2d.disturbances import OpenLoopScript
+
+    s = OpenLoopScript(((3, 0.2, 0.0), (2, 0.0, 0.5)))
+    assert s.ticks == 5 and s.commands()[3] == (0.0, 0.5)
+    assert "turn" in s.describe()
+    with pytest.raises(InputError, match="ticks >= 0"):
+        OpenLoopScript(((1.5, 0.2, 0.0),))
+    with pytest.raises(InputError, match="finite"):
+        OpenLoopScript(((1, float("nan"), 0.0),))

@@ -137,7 +137,7 @@ class BatchResult:
     seed: np.ndarray | None
     waypoints: tuple[tuple[float, float], ...]
     profile: Profile
-    faults: Faults | None
+    faults: Faults | tuple[Faults, ...] | None
     mission_time: np.ndarray
     timed_out: np.ndarray
     stopped: np.ndarray
@@ -362,8 +362,27 @@ class _Config:
     align_tolerance: float
     stop_tolerance: float
     tolerance: float
-    faults: Faults | None
+    episode: tuple[int, int, tuple[float, float]] | None  # a common slip episode (ns, ns, scale)
     chunk: int
+
+
+@dataclass
+class _FaultArrays:
+    """Per-mission faults: ground-speed scales, noise std, drop probability, seeds."""
+
+    scale: np.ndarray | None  # (n, 2)
+    std: np.ndarray | None  # (n, 3)
+    p_drop: np.ndarray | None  # (n,)
+    seeds: np.ndarray | None  # (n,)
+
+    def part(self, a: int, b: int) -> _FaultArrays:
+        """Return the faults of missions a .. b - 1."""
+        return _FaultArrays(
+            *(
+                None if v is None else v[a:b]
+                for v in (self.scale, self.std, self.p_drop, self.seeds)
+            )
+        )
 
 
 @dataclass
@@ -385,11 +404,11 @@ def _simulate(
     kd: np.ndarray,
     kv: np.ndarray,
     vmax: np.ndarray,
-    seeds: np.ndarray | None,
+    fa: _FaultArrays,
     progress: Callable[[int], None] | None = None,
 ) -> _Out:
     with np.errstate(all="ignore"):
-        return _Simulation(cfg, kp, kd, kv, vmax, seeds, progress).run()
+        return _Simulation(cfg, kp, kd, kv, vmax, fa, progress).run()
 
 
 #: Per-mission state arrays with the mission along the last axis, compacted together.
@@ -455,11 +474,10 @@ class _Simulation:
     cumulative sums).
     """
 
-    def __init__(self, cfg, kp, kd, kv, vmax, seeds, progress):
+    def __init__(self, cfg, kp, kd, kv, vmax, fa, progress):
         self.cfg = cfg
         self.progress = progress
         prof = cfg.profile
-        faults = cfg.faults
         n = kp.shape[0]
         self.N = n
         wp = cfg.waypoints
@@ -469,18 +487,14 @@ class _Simulation:
         self.half_sep = 0.5 * self.sep
         self.limit = prof.traction_limit
         self.rule = prof.wheel_rule
-        # --- faults
-        self.scale = (1.0, 1.0)
-        self.slip = None
-        cuts: list[int] = []
-        self.noise = faults is not None and faults.has_noise
-        self.drops = faults is not None and faults.drop_probability > 0
-        if faults is not None and faults.has_slip:
-            self.scale = faults.wheel_scale
-            ep = faults.slip
-            if ep is not None and ep.duration > 0:
-                self.slip = (round(ep.start * NS_PER_S), round(ep.end * NS_PER_S), ep.scale)
-                cuts = [self.slip[0], self.slip[1]]
+        # --- faults (per mission, plus a common slip episode)
+        self.scale = None if fa.scale is None else np.ascontiguousarray(fa.scale.T)  # (2, n)
+        self.slip = cfg.episode
+        cuts = [] if self.slip is None else [self.slip[0], self.slip[1]]
+        self.std = fa.std
+        self.p_drop = fa.p_drop
+        self.noise = self.std is not None
+        self.drops = self.p_drop is not None
         self.clock = _clock(prof, cfg.dt, cfg.time_limit, cuts)
         # --- per-mission state
         z = np.zeros(n)
@@ -533,9 +547,8 @@ class _Simulation:
         self.last_cmd_ns: int | None = None
         # --- random streams (FaultStreams' layout, one generator pair per mission)
         if self.noise or self.drops:
-            assert faults is not None and seeds is not None
-            self.std = np.asarray(faults.odom_noise, dtype=float)
-            self.p_drop = faults.drop_probability
+            seeds = fa.seeds
+            assert seeds is not None
             self.rng_noise = []
             self.rng_drop = []
             for sd in seeds:
@@ -552,31 +565,38 @@ class _Simulation:
     def _draw_block(self, b: int) -> None:
         n = self.ids.shape[0]
         if self.noise:
-            self.noise_block = np.empty((n, BLOCK, 3))
+            self.noise_block = np.zeros((n, BLOCK, 3))
             for i, g in enumerate(self.rng_noise):
-                self.noise_block[i] = g.standard_normal((BLOCK, 3)) * self.std
+                std = self.std[i]
+                if std.any():  # FaultStreams draws only when there is noise
+                    self.noise_block[i] = g.standard_normal((BLOCK, 3)) * std
         if self.drops:
-            self.drop_block = np.empty((n, BLOCK), dtype=bool)
+            self.drop_block = np.zeros((n, BLOCK), dtype=bool)
             for i, g in enumerate(self.rng_drop):
-                self.drop_block[i] = g.random(BLOCK) < self.p_drop
+                p = self.p_drop[i]
+                if p > 0:
+                    self.drop_block[i] = g.random(BLOCK) < p
             if b == 0:
                 self.drop_block[:, 0] = False
         self.block = b
 
     # -- the robot, phase 1: wheels and traction pieces ------------------------------
-    def _scale_at(self, t_ns: int) -> tuple[float, float]:
-        s0, s1 = self.scale
-        if self.slip is not None and self.slip[0] <= t_ns < self.slip[1]:
-            s0, s1 = s0 * self.slip[2][0], s1 * self.slip[2][1]
-        return s0, s1
+    def _scaled_joints(self, t_ns: int) -> np.ndarray:
+        """Return the joint speeds times each wheel's ground-speed factor at ``t_ns``."""
+        J = self.J
+        ep = self.slip
+        if ep is not None and ep[0] <= t_ns < ep[1]:
+            if self.scale is None:
+                return J * np.array([[ep[2][0]], [ep[2][1]]])
+            return J * (self.scale * np.array([[ep[2][0]], [ep[2][1]]]))
+        if self.scale is None:
+            return J
+        return J * self.scale
 
     def _segment(self, t0_ns: int, dt_ns: int, rows: _Rows) -> None:
         """Run the ground speeds over one segment between events, as rows of pieces."""
         dt = dt_ns / NS_PER_S
-        J = self.J
-        s0, s1 = self._scale_at(t0_ns)
-        if (s0, s1) != (1.0, 1.0):
-            J = J * np.array([[s0], [s1]])
+        J = self._scaled_joints(t0_ns)
         limit = self.limit
         if limit is None:
             self.G = J
@@ -980,10 +1000,14 @@ class _Simulation:
         self.pipe = [(a[keep], b[keep]) for a, b in self.pipe]
         if self.targets is not None:
             self.targets = self.targets[:, keep]
+        if self.scale is not None:
+            self.scale = self.scale[:, keep]
         if self.noise:
+            self.std = self.std[keep]
             self.noise_block = self.noise_block[keep]
             self.rng_noise = [self.rng_noise[i] for i in keep]
         if self.drops:
+            self.p_drop = self.p_drop[keep]
             self.drop_block = self.drop_block[keep]
             self.rng_drop = [self.rng_drop[i] for i in keep]
 
@@ -1112,10 +1136,77 @@ def _init_worker(queue) -> None:
 
 
 def _run_part(args: tuple) -> _Out:
-    cfg, kp, kd, kv, vmax, seeds = args
+    cfg, kp, kd, kv, vmax, fa = args
     queue = _PROGRESS_QUEUE
     callback = None if queue is None else queue.put
-    return _simulate(cfg, kp, kd, kv, vmax, seeds, callback)
+    return _simulate(cfg, kp, kd, kv, vmax, fa, callback)
+
+
+def _fault_list(faults: object) -> list[Faults] | None:
+    """Check ``faults`` (None, a Faults, or one per mission) and return them as a list."""
+    if faults is None:
+        return None
+    items = [faults] if isinstance(faults, Faults) else None
+    if items is None:
+        try:
+            items = list(faults)  # type: ignore[call-overload]
+        except TypeError:
+            raise InputError(
+                f"faults must be a turtlesim2d.faults.Faults or a list of them, not {faults!r}"
+            ) from None
+    for f in items:
+        if not isinstance(f, Faults):
+            raise InputError(
+                f"faults must be a turtlesim2d.faults.Faults or a list of them, not {f!r}"
+            )
+        if (
+            f.command_latency
+            or f.command_latency_ticks
+            or f.odometry_latency
+            or (f.odometry_latency_ticks)
+        ):
+            raise InputError(
+                "run_batch does not vectorise command or odometry latency: run those missions "
+                "with run_mission(robot=FaultyBurger(profile, faults=...))"
+            )
+    if not items:
+        raise InputError("faults is an empty list: give one Faults or one per mission")
+    episodes = {f.slip if f.slip is not None and f.slip.duration > 0 else None for f in items}
+    if len(episodes) > 1:
+        raise InputError(
+            "every mission of a batch must have the same slip episode (or none); run "
+            "different episodes as separate batches"
+        )
+    return items
+
+
+def _fault_arrays(
+    items: list[Faults] | None, n: int, seeds: np.ndarray | None
+) -> tuple[_FaultArrays, tuple | None]:
+    """Per-mission arrays of the faults the batch vectorises, and the common episode."""
+    if items is None:
+        return _FaultArrays(
+            None, None, None, None if seeds is None else seeds.astype(np.int64)
+        ), None
+    if len(items) == 1:
+        items = items * n
+    scale = np.array([f.wheel_scale for f in items], dtype=float)
+    std = np.array([f.odom_noise for f in items], dtype=float)
+    p = np.array([f.drop_probability for f in items], dtype=float)
+    seed = seeds.astype(np.int64) if seeds is not None else np.array([f.seed for f in items])
+    ep = items[0].slip
+    episode = None
+    if ep is not None and ep.duration > 0:
+        episode = (round(ep.start * NS_PER_S), round(ep.end * NS_PER_S), ep.scale)
+    # a Faults whose scale is exactly (1, 1) and has no episode does not scale at all
+    has_scale = (scale != 1.0).any() or episode is not None
+    fa = _FaultArrays(
+        scale=scale if has_scale else None,
+        std=std if std.any() else None,
+        p_drop=p if p.any() else None,
+        seeds=seed,
+    )
+    return fa, episode
 
 
 def run_batch(
@@ -1128,7 +1219,7 @@ def run_batch(
     profile: str | Profile = "gazebo",
     dt: float = 1.0 / CONTROL_RATE,
     time_limit: float = TIME_LIMIT,
-    faults: Faults | None = None,
+    faults: Faults | Sequence[Faults] | None = None,
     seeds: ArrayLike | None = None,
     align_tolerance: float = DEFAULT_GAINS.align_tolerance,
     stop_tolerance: float = DEFAULT_GAINS.stop_tolerance,
@@ -1158,10 +1249,12 @@ def run_batch(
         Control period (s).
     time_limit : float, optional
         Simulated time after which a run is ended (s).
-    faults : Faults, optional
-        Noise, drops and slip applied to every mission (latency is not vectorised).
+    faults : Faults or sequence of Faults, optional
+        Noise, drops and slip for every mission, or one :class:`~turtlesim2d.faults.Faults`
+        per mission (then they may differ in noise, wheel scale, drop probability and seed,
+        but must share one slip episode). Latency is not vectorised.
     seeds : array_like of int, optional
-        Fault seed of each mission (default: ``faults.seed`` for all).
+        Fault seed of each mission, broadcast with the gains (default: each Faults' seed).
     align_tolerance, stop_tolerance : float, optional
         The navigator's thresholds (rad, m).
     tolerance : float, optional
@@ -1208,19 +1301,7 @@ def run_batch(
         raise InputError(f"chunk must be a whole number of ticks >= 1, not {chunk!r}")
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InputError(f"workers must be a whole number >= 1, not {workers!r}")
-    if faults is not None:
-        if not isinstance(faults, Faults):
-            raise InputError(f"faults must be a turtlesim2d.faults.Faults, not {faults!r}")
-        if (
-            faults.command_latency
-            or faults.command_latency_ticks
-            or faults.odometry_latency
-            or faults.odometry_latency_ticks
-        ):
-            raise InputError(
-                "run_batch does not vectorise command or odometry latency: run those missions "
-                "with run_mission(robot=FaultyBurger(profile, faults=...))"
-            )
+    fault_list = _fault_list(faults)
     arrays = [
         _gain_array(n, a) for n, a in (("kp", kp), ("kd", kd), ("kv", kv), ("max_speed", max_speed))
     ]
@@ -1232,22 +1313,26 @@ def run_batch(
         ):
             raise InputError("seeds must be whole numbers >= 0")
         arrays.append(seed_arr)
+    if fault_list is not None and len(fault_list) > 1:
+        arrays.append(np.zeros(len(fault_list)))  # one mission per Faults
     try:
         shaped = np.broadcast_arrays(*arrays)
     except ValueError:
         shapes = ", ".join(str(np.shape(a)) for a in arrays)
         raise InputError(
-            f"kp, kd, kv, max_speed (and seeds) must broadcast to one shape, got {shapes}"
+            f"kp, kd, kv, max_speed (and seeds, faults) must broadcast to one shape, got {shapes}"
         ) from None
     flat = [np.ascontiguousarray(a).ravel() for a in shaped]
     kp_f, kd_f, kv_f, vmax_f = (a.astype(float) for a in flat[:4])
     if np.any(vmax_f <= 0):
         raise InputError("max_speed must be positive")
     n = kp_f.shape[0]
-    if faults is not None and (faults.has_noise or faults.drop_probability > 0):
-        seeds_f = flat[4].astype(np.int64) if seed_arr is not None else np.full(n, faults.seed)
-    else:
-        seeds_f = flat[4].astype(np.int64) if seed_arr is not None else None
+    if fault_list is not None and len(fault_list) not in (1, n):
+        raise InputError(
+            f"give one Faults or one per mission: got {len(fault_list)} for {n} missions"
+        )
+    fa, episode = _fault_arrays(fault_list, n, flat[4] if seed_arr is not None else None)
+    seeds_f = fa.seeds
     cfg = _Config(
         waypoints=wp,
         profile=prof,
@@ -1257,7 +1342,7 @@ def run_batch(
         align_tolerance=float(align_tolerance),
         stop_tolerance=float(stop_tolerance),
         tolerance=float(tolerance),
-        faults=faults,
+        episode=episode,
         chunk=chunk,
     )
     parts = max(1, min(workers, n // _MIN_PER_WORKER))
@@ -1273,10 +1358,10 @@ def run_batch(
         callback = progress
     try:
         if parts == 1:
-            out = _simulate(cfg, kp_f, kd_f, kv_f, vmax_f, seeds_f, callback)
+            out = _simulate(cfg, kp_f, kd_f, kv_f, vmax_f, fa, callback)
             outs = [out]
         else:
-            outs = _parallel(cfg, kp_f, kd_f, kv_f, vmax_f, seeds_f, parts, callback)
+            outs = _parallel(cfg, kp_f, kd_f, kv_f, vmax_f, fa, parts, callback)
     finally:
         if bar is not None:
             bar.close()
@@ -1301,7 +1386,8 @@ def run_batch(
         "mission_ticks": int(sum(o.mission_ticks for o in outs)),
         "workers": parts,
         "state_bytes_estimate": int(
-            n * (2048 + chunk * 3 * 2 * 8) + (n * BLOCK * 4 * 8 if seeds_f is not None else 0)
+            n * (2048 + chunk * 3 * 2 * 8)
+            + (n * BLOCK * 4 * 8 if fa.std is not None or fa.p_drop is not None else 0)
         ),
     }
     return BatchResult(
@@ -1312,14 +1398,14 @@ def run_batch(
         seed=seeds_f,
         waypoints=tuple((float(x), float(y)) for x, y in wp),
         profile=prof,
-        faults=faults,
+        faults=faults if faults is None or isinstance(faults, Faults) else tuple(fault_list),
         tolerance=float(tolerance),
         stats=stats,
         **cat,
     )
 
 
-def _parallel(cfg, kp, kd, kv, vmax, seeds, parts, callback) -> list[_Out]:
+def _parallel(cfg, kp, kd, kv, vmax, fa, parts, callback) -> list[_Out]:
     """Run contiguous parts of the missions in worker processes (results in order).
 
     Each worker reports the ticks it has simulated through a queue; the callback receives
@@ -1332,7 +1418,7 @@ def _parallel(cfg, kp, kd, kv, vmax, seeds, parts, callback) -> list[_Out]:
 
     bounds = np.linspace(0, kp.shape[0], parts + 1).astype(int)
     jobs = [
-        (cfg, kp[a:b], kd[a:b], kv[a:b], vmax[a:b], None if seeds is None else seeds[a:b])
+        (cfg, kp[a:b], kd[a:b], kv[a:b], vmax[a:b], fa.part(a, b))
         for a, b in itertools.pairwise(bounds)
     ]
     # fork is the fastest start; Python 3.12+ warns about forking a threaded process, so
