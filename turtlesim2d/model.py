@@ -51,6 +51,10 @@ __all__ = [
 ]
 
 NS_PER_S = 1_000_000_000
+_TWO_PI = 2.0 * math.pi
+_PI = math.pi
+_remainder = math.remainder
+_new = object.__new__
 
 
 @dataclass(frozen=True)
@@ -420,6 +424,7 @@ class Burger:
         self._accumulator = [0.0, 0.0]  # the plugin's wheel_speed_instr_
         self._ground = [0.0, 0.0]  # the wheels' speeds over the ground (m/s)
         self._odom_origin = (0.0, 0.0, 0.0)  # odometry frame in the world, moved by /reset
+        self._origin_seen, self._origin_cs = self._odom_origin, (math.cos(0.0), math.sin(0.0))
         self._record = record
         self._history = _History()
         self.odometry = self._publish()
@@ -511,41 +516,45 @@ class Burger:
         return out
 
     # -- internals -----------------------------------------------------------------
+    # The hot path: each 30 Hz update runs _move, _publish and _update_wheels. They are
+    # written out (no helper calls, no temporary tuples) but do exactly the arithmetic of
+    # wheel_speeds, body_twist, _toward and arc_step, in the same order.
     def _targets(self, now_ns: int) -> tuple[float, float]:
         profile = self.profile
-        cmd = self._cmd
+        v, omega = self._cmd
         if profile.command_latency:
-            self._cmd_pipeline.append(cmd)
-            cmd = self._cmd_pipeline.pop(0)
+            self._cmd_pipeline.append((v, omega))
+            v, omega = self._cmd_pipeline.pop(0)
         if profile.command_timeout is not None and (
             self._cmd_received_ns is None
             or now_ns - self._cmd_received_ns > profile.command_timeout * NS_PER_S
         ):
-            cmd = (0.0, 0.0)
-        v, omega = cmd
+            v, omega = 0.0, 0.0
         if profile.clamp:
             g = self.geometry
             v = min(max(v, -g.max_linear), g.max_linear)
             omega = min(max(omega, -g.max_angular), g.max_angular)
-        return wheel_speeds(v, omega, self.geometry.wheel_separation)
+        half = 0.5 * self.geometry.wheel_separation * omega
+        return v - half, v + half
 
     def _update_wheels(self, now_ns: int) -> None:
         profile = self.profile
-        target = self._targets(now_ns)
-        measured = self._joint  # the joints reach their set speed within a physics step
-        if profile.wheel_rule == "none" or (
-            abs(target[0] - measured[0]) < 0.01 or abs(target[1] - measured[1]) < 0.01
-        ):
-            self._joint = [target[0], target[1]]
+        t0, t1 = self._targets(now_ns)
+        m0, m1 = self._joint  # the joints reach their set speed within a physics step
+        rule = profile.wheel_rule
+        if rule == "none" or abs(t0 - m0) < 0.01 or abs(t1 - m1) < 0.01:
+            self._joint = [t0, t1]
             return
         max_change = profile.wheel_acceleration * (now_ns - self._last_update_ns) / NS_PER_S
-        if profile.wheel_rule == "plugin":
+        d0 = min(max(t0 - m0, -max_change), max_change)
+        d1 = min(max(t1 - m1, -max_change), max_change)
+        if rule == "plugin":
             acc = self._accumulator
-            for i in (0, 1):
-                acc[i] += min(max(target[i] - measured[i], -max_change), max_change)
+            acc[0] += d0
+            acc[1] += d1
             self._joint = [acc[0], acc[1]]
         else:  # simplified
-            self._joint = [_toward(measured[i], target[i], max_change) for i in (0, 1)]
+            self._joint = [m0 + d0, m1 + d1]
 
     def _move(self, dt_ns: int) -> None:
         if dt_ns <= 0:
@@ -553,48 +562,107 @@ class Burger:
         dt = dt_ns / NS_PER_S
         sep = self.geometry.wheel_separation
         limit = self.profile.traction_limit
+        sin, cos = math.sin, math.cos
+        x, y, th = self._x, self._y, self._theta
         if limit is None:
-            self._ground = list(self._joint)
-            v, omega = body_twist(self._ground[0], self._ground[1], sep)
-            self._x, self._y, self._theta = arc_step(self._x, self._y, self._theta, v, omega, dt)
+            g0, g1 = self._joint
+            self._ground = [g0, g1]
+            v = 0.5 * (g0 + g1)
+            omega = (g1 - g0) / sep
+            half = 0.5 * omega * dt
+            sinc = 1.0 - half * half / 6.0 if abs(half) < 1e-4 else sin(half) / half
+            chord = v * dt * sinc
+            heading = th + half
+            self._x = x + chord * cos(heading)
+            self._y = y + chord * sin(heading)
+            self._theta = th + 2.0 * half
             return
         # Each wheel's ground speed ramps toward its joint speed at the traction limit, then
         # holds. Split the step where a wheel stops slipping; every piece is one arc.
         g0, g1 = self._ground
         j0, j1 = self._joint
-        t0 = min(abs(j0 - g0) / limit, dt)
-        t1 = min(abs(j1 - g1) / limit, dt)
+        # min(x, dt) and min(max(d, -mc), mc) below are written as the builtins evaluate them
+        t0 = abs(j0 - g0) / limit
+        if dt < t0:
+            t0 = dt
+        t1 = abs(j1 - g1) / limit
+        if dt < t1:
+            t1 = dt
+        if t1 < t0:
+            t0, t1 = t1, t0
         elapsed = 0.0
-        for end in sorted({t0, t1, dt}):
+        # the distinct ends in order, as sorted({t0, t1, dt}); a repeated end gives an
+        # empty piece, which is skipped
+        for end in (t0, t1, dt):
             piece = end - elapsed
             if piece <= 0.0:
                 continue
-            n0 = _toward(g0, j0, limit * piece)
-            n1 = _toward(g1, j1, limit * piece)
-            v, omega = body_twist(0.5 * (g0 + n0), 0.5 * (g1 + n1), sep)
-            self._x, self._y, self._theta = arc_step(self._x, self._y, self._theta, v, omega, piece)
+            mc = limit * piece
+            d0 = j0 - g0
+            if -mc > d0:
+                d0 = -mc
+            if mc < d0:
+                d0 = mc
+            d1 = j1 - g1
+            if -mc > d1:
+                d1 = -mc
+            if mc < d1:
+                d1 = mc
+            n0 = g0 + d0
+            n1 = g1 + d1
+            m0 = 0.5 * (g0 + n0)
+            m1 = 0.5 * (g1 + n1)
+            v = 0.5 * (m0 + m1)
+            omega = (m1 - m0) / sep
+            half = 0.5 * omega * piece
+            sinc = 1.0 - half * half / 6.0 if abs(half) < 1e-4 else sin(half) / half
+            chord = v * piece * sinc
+            heading = th + half
+            x = x + chord * cos(heading)
+            y = y + chord * sin(heading)
+            th = th + 2.0 * half
             g0, g1, elapsed = n0, n1, end
+        self._x, self._y, self._theta = x, y, th
         self._ground = [g0, g1]
 
     def _publish(self) -> Odometry:
         ox, oy, oth = self._odom_origin
-        dx, dy = self._x - ox, self._y - oy
-        c, s = math.cos(oth), math.sin(oth)
-        v, omega = body_twist(self._ground[0], self._ground[1], self.geometry.wheel_separation)
-        odom = Odometry(
-            stamp_ns=self.time_ns,
-            x=c * dx + s * dy,
-            y=-s * dx + c * dy,
-            theta=wrap_angle(self._theta - oth),
-            v=v,
-            omega=omega,
-        )
+        x, y, th = self._x, self._y, self._theta
+        dx, dy = x - ox, y - oy
+        if self._odom_origin is self._origin_seen:
+            c, s = self._origin_cs
+        else:  # /reset moved the odometry frame
+            c, s = math.cos(oth), math.sin(oth)
+            self._origin_seen, self._origin_cs = self._odom_origin, (c, s)
+        g0, g1 = self._ground
+        v = 0.5 * (g0 + g1)
+        omega = (g1 - g0) / self.geometry.wheel_separation
+        # wrap_angle, written out for finite angles (it raises for the others)
+        a = th - oth
+        if a - a == 0.0:
+            r = _remainder(a, _TWO_PI)
+            theta = r - _TWO_PI if r >= _PI else r
+        else:
+            theta = wrap_angle(a)
+        stamp = self.time_ns
+        odom = _new(Odometry)
+        d = odom.__dict__  # a frozen dataclass, filled without its __init__'s overhead
+        d["stamp_ns"] = stamp
+        d["x"] = c * dx + s * dy
+        d["y"] = -s * dx + c * dy
+        d["theta"] = theta
+        d["v"] = v
+        d["omega"] = omega
         if self._record:
             h = self._history
-            h.t.append(self.time_ns / NS_PER_S)
-            h.x.append(self._x)
-            h.y.append(self._y)
-            h.theta.append(wrap_angle(self._theta))
+            h.t.append(stamp / NS_PER_S)
+            h.x.append(x)
+            h.y.append(y)
+            if th - th == 0.0:
+                r = _remainder(th, _TWO_PI)
+                h.theta.append(r - _TWO_PI if r >= _PI else r)
+            else:
+                h.theta.append(wrap_angle(th))
             h.v.append(v)
             h.omega.append(omega)
         return odom
