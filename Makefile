@@ -5,7 +5,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: venv demo test lint lab report clean
+.PHONY: venv demo test lint lab report bench clean
 
 venv: $(STAMP)
 
@@ -35,6 +35,11 @@ lab: $(STAMP)
 report: $(STAMP)
 	$(BIN)/python -m turtlesim2d.report figures --out figures
 	$(BIN)/python -m turtlesim2d.report pdf notebooks/05_report.ipynb --execute -o ros4_report.pdf
+
+# The kit against python-control, side by side (not a test): prints and writes
+# benchmarks/results.json. About 1 to 2 minutes, most of it the nbval run of the notebooks.
+bench: $(STAMP)
+	$(BIN)/python benchmarks/bench.py
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

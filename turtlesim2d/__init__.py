@@ -14,8 +14,10 @@ Examples
 
 from turtlesim2d.angles import angle_difference, wrap_angle
 from turtlesim2d.assignment import SQUARE, TIME_LIMIT, TOLERANCE
+from turtlesim2d.batch import BatchResult, run_batch
 from turtlesim2d.controller import Controller, HeadingController
 from turtlesim2d.errors import InputError
+from turtlesim2d.faults import Faults, FaultyBurger, SlipEpisode
 from turtlesim2d.grading import Grade, VertexResult, grade
 from turtlesim2d.mission import DEFAULT_GAINS, Gains, MissionResult, Navigator, run_mission
 from turtlesim2d.model import (
@@ -41,8 +43,11 @@ __all__ = [
     "SQUARE",
     "TIME_LIMIT",
     "TOLERANCE",
+    "BatchResult",
     "Burger",
     "Controller",
+    "Faults",
+    "FaultyBurger",
     "Gains",
     "Geometry",
     "Grade",
@@ -52,6 +57,7 @@ __all__ = [
     "Navigator",
     "Odometry",
     "Profile",
+    "SlipEpisode",
     "Trajectory",
     "VertexResult",
     "angle_difference",
@@ -61,6 +67,7 @@ __all__ = [
     "grade",
     "load_csv",
     "plot_trajectory",
+    "run_batch",
     "run_mission",
     "save_csv",
     "wheel_speeds",
