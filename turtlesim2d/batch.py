@@ -82,6 +82,8 @@ _C1 = 6.28125
 _C2 = _TWO_PI - _C1
 #: Arcs whose half-angle is below this use the series rotation (error < 5e-16).
 _SERIES_LIMIT = 0.06
+#: Columns graded sample by sample at a time (bounds the grader's temporary arrays).
+_GRADE_BLOCK = 1024
 #: Below this many missions a part is not worth a worker process.
 _MIN_PER_WORKER = 200
 
@@ -894,13 +896,15 @@ class _Simulation:
             )
             cand |= not_started & (2.0 * far2 >= tol2)
         cand &= nvalid > 0
-        ci = np.flatnonzero(cand)
-        if ci.size:
+        cand_cols = np.flatnonzero(cand)
+        for b0 in range(0, cand_cols.size, _GRADE_BLOCK):  # in blocks: bounded memory
+            ci = cand_cols[b0 : b0 + _GRADE_BLOCK]
             Xc, Yc = self._samples(ci, nvalid)
             dx = Xc[:, None, :] - self.WX[None, :, None]
             dy = Yc[:, None, :] - self.WY[None, :, None]
             D2 = dx * dx
             D2 += dy * dy  # (S, M, c)
+            del dx, dy
             inn = D2 < tol2
             prev = np.concatenate([self.in_prev[None, :, ci], inn[:-1]], axis=0)
             entering = (inn & ~prev).any(axis=(0, 1))
@@ -923,16 +927,16 @@ class _Simulation:
         for k in range(M):
             need = lb2[k] < self.segmin[k]
             need &= rest
-            cols = np.flatnonzero(need)
-            if cols.size == 0:
-                continue
-            X, Y = self._samples(cols, nvalid)
-            X -= self.WX[k]
-            Y -= self.WY[k]
-            X *= X
-            Y *= Y
-            X += Y
-            self.segmin[k, cols] = np.minimum(self.segmin[k, cols], X.min(axis=0))
+            need_cols = np.flatnonzero(need)
+            for b0 in range(0, need_cols.size, _GRADE_BLOCK):
+                cols = need_cols[b0 : b0 + _GRADE_BLOCK]
+                X, Y = self._samples(cols, nvalid)
+                X -= self.WX[k]
+                Y -= self.WY[k]
+                X *= X
+                Y *= Y
+                X += Y
+                self.segmin[k, cols] = np.minimum(self.segmin[k, cols], X.min(axis=0))
         self.bufx, self.bufy = [], []
         self.buf_first = first + S
 
