@@ -41,11 +41,11 @@ Between two control ticks the wheels do not depend on the pose, so each tick int
 phases: the wheel updates and traction pieces of each segment, in order, then the pose along
 all the pieces at once. Missions that end drop out of the arrays at the next chunk (every
 ``chunk`` ticks): a finished mission stops costing time. The grader's checks run once a chunk
-on a bounding box of each mission's samples, and sample by sample only where a tolerance
-may be crossed. Memory: about 1 kB a mission of state plus the chunk's samples
-(``chunk * 3 * 2 * 8`` bytes a mission, 1.5 kB at the default 32 ticks) and the pieces of one
-tick (~1 kB); ~40 MB for a 100 x 100 grid. With noise or drops, add 32 kB a mission for the
-current block of random numbers.
+on a bounding box of each mission's samples, and sample by sample only where a tolerance may
+be crossed, in blocks of columns. Memory, measured with tracemalloc on the 100 x 100 gazebo
+grid: 85 MB at the peak, about 8.5 kB a mission (the chunk's samples, 1.5 kB a mission at the
+default 32 ticks; the pieces of one tick; the grader's blocks and per-mission event lists).
+With noise or drops, add 32 kB a mission for the current block of random numbers.
 """
 
 from __future__ import annotations
