@@ -120,6 +120,19 @@ def test_chunk_size_and_workers_do_not_change_the_results(monkeypatch):
         np.testing.assert_allclose(other.vertex_distance, reference.vertex_distance, atol=1e-12)
 
 
+def test_sparse_rows_and_small_grading_blocks_do_not_change_the_results(monkeypatch):
+    # big batches run rare traction pieces on the few missions that need them, and grade in
+    # blocks of columns: force both on a small batch and compare with run_mission
+    monkeypatch.setattr(batch_module, "_SPARSE_FROM", 2)
+    monkeypatch.setattr(batch_module, "_GRADE_BLOCK", 3)
+    rng = np.random.default_rng(11)
+    kp = np.concatenate([rng.uniform(0.5, 8.0, 7), [g[0] for g in STUCK]])
+    kd = np.concatenate([rng.uniform(-2.0, 4.0, 7), [g[1] for g in STUCK]])
+    batch = run_batch(kp, kd)
+    for i in range(kp.size):
+        assert_same(batch, i, *single(kp[i], kd[i]))
+
+
 def test_broadcasting_and_result_helpers():
     batch = run_batch([[2.0], [25.0]], [0.0, 1.0], profile="burger")
     assert len(batch) == 4

@@ -82,6 +82,8 @@ _C1 = 6.28125
 _C2 = _TWO_PI - _C1
 #: Arcs whose half-angle is below this use the series rotation (error < 5e-16).
 _SERIES_LIMIT = 0.06
+#: Batches at least this large run rows that few missions need on those missions only.
+_SPARSE_FROM = 256
 #: Columns graded sample by sample at a time (bounds the grader's temporary arrays).
 _GRADE_BLOCK = 1024
 #: Below this many missions a part is not worth a worker process.
@@ -674,12 +676,9 @@ class _Simulation:
             self.J = np.where(snap, T, self.J + step)
 
     # -- the robot, phase 2: the pose along the pieces -------------------------------
-    def _integrate(self, rows: _Rows) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Move every mission along its pieces; returns x, y, th after each piece (R+1 rows)."""
-        R = rows.count
-        n = self.x.shape[0]
-        P = rows.length[:R]
-        Mv = rows.mean[:R]
+    def _pose_along(self, x, y, th, z, P, Mv):
+        """Move poses along rows of pieces; returns x, y (2, R+1, n), th (R+1, n), z after."""
+        R, n = P.shape
         V = Mv[:, 0] + Mv[:, 1]
         V *= 0.5
         W = Mv[:, 1] - Mv[:, 0]
@@ -689,25 +688,72 @@ class _Simulation:
         H2 = H * H
         E, sinc = _rotations(H, H2)
         TH = np.empty((R + 1, n))
-        TH[0] = self.th
+        TH[0] = th
         np.multiply(H, 2.0, out=TH[1:])
-        Z = self.z
         D = np.empty((R, n), dtype=np.complex128)
         XY = np.empty((2, R + 1, n))
-        XY[0, 0] = self.x
-        XY[1, 0] = self.y
+        XY[0, 0] = x
+        XY[1, 0] = y
         for r in range(R):  # the model's order: one piece after the other
             TH[r + 1] += TH[r]  # th + 2 half
-            np.multiply(Z, E[r], out=D[r])  # exp(i (th + half)): the chord's direction
-            Z = D[r] * E[r]  # exp(i th) after the piece
+            np.multiply(z, E[r], out=D[r])  # exp(i (th + half)): the chord's direction
+            z = D[r] * E[r]  # exp(i th) after the piece
         chord = V * P
         chord *= sinc
         np.multiply(chord, D.real, out=XY[0, 1:])
         np.multiply(chord, D.imag, out=XY[1, 1:])
         for r in range(R):
             XY[:, r + 1] += XY[:, r]
-        self.x, self.y, self.th, self.z = XY[0, -1], XY[1, -1], TH[-1], Z
-        return XY[0], XY[1], TH
+        return XY, TH, z
+
+    def _integrate(self, rows: _Rows, wanted: list[int]) -> dict[int, tuple]:
+        """Move every mission along its pieces; returns (x, y, th) after the ``wanted`` rows.
+
+        Rows where most missions have an empty piece (typically the rare missions still
+        slipping when the others have caught up) are run only for the missions that need
+        them: the others go through the dense rows alone (an empty piece changes nothing),
+        and the few that need a sparse row go through every row, on their own.
+        """
+        R = rows.count
+        n = self.x.shape[0]
+        P = rows.length[:R]
+        Mv = rows.mean[:R]
+        sparse = None
+        if R > 1 and n >= _SPARSE_FROM:
+            nonempty = P > 0.0
+            share = np.count_nonzero(nonempty, axis=1)
+            thin = share * 2 < n
+            if thin.any() and not thin.all():
+                need = np.flatnonzero(nonempty[thin].any(axis=0))
+                if need.size * 3 < n:
+                    sparse = (thin, need)
+        if sparse is None:
+            XY, TH, z = self._pose_along(self.x, self.y, self.th, self.z, P, Mv)
+            self.x, self.y, self.th, self.z = XY[0, -1], XY[1, -1], TH[-1], z
+            return {r: (XY[0, r], XY[1, r], TH[r]) for r in wanted}
+        thin, need = sparse
+        dense = ~thin
+        XY, TH, z = self._pose_along(self.x, self.y, self.th, self.z, P[dense], Mv[dense])
+        row_of = np.concatenate([[0], np.cumsum(dense)])  # full row -> dense row
+        XYs, THs, zs = self._pose_along(
+            self.x[need],
+            self.y[need],
+            self.th[need],
+            self.z[need],
+            P[:, need],
+            Mv[:, :, need],
+        )
+        out = {}
+        for r in sorted(set(wanted) | {R}):
+            d = row_of[r]
+            xr, yr, tr = XY[0, d].copy(), XY[1, d].copy(), TH[d].copy()
+            xr[need], yr[need], tr[need] = XYs[0, r], XYs[1, r], THs[r]
+            out[r] = (xr, yr, tr)
+        z = z.copy()
+        z[need] = zs
+        self.x, self.y, self.th = out[R]
+        self.z = z
+        return out
 
     def _interval(self, events: list) -> None:
         """Run the robot from one tick to the next: ``events`` are its (time, kind, ...)."""
@@ -723,13 +769,13 @@ class _Simulation:
                 self._update_wheels(t, mc)
         self.t_ns = t_prev
         if rows.count:
-            X, Y, TH = self._integrate(rows)
+            poses = self._integrate(rows, [m[0] for m in marks])
         else:
-            X, Y, TH = self.x[None], self.y[None], self.th[None]
+            poses = {0: (self.x, self.y, self.th)}
         for r, G, u, read in marks:
-            x, y = X[r], Y[r]
+            x, y, th = poses[r]
             self._record_sample(x, y)
-            self._publish(u, x, y, TH[r], G, read=read)
+            self._publish(u, x, y, th, G, read=read)
 
     def _publish(self, u: int, x, y, th, G, *, read: bool) -> None:
         """Message number ``u`` (0 = spawn): what the controller receives."""
