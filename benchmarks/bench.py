@@ -1,0 +1,338 @@
+"""The kit against python-control, measured side by side in one run (not a test).
+
+    python benchmarks/bench.py [--quick] [--no-notebooks] [-o benchmarks/results.json]
+
+What each side computes
+-----------------------
+* **peer**: the seed's turn-then-drive square (wrapped PD on heading, P on distance, the same
+  gains and tolerances as the kit) as one python-control discrete system
+  (``control.nlsys(..., dt=0.1)``, seven states: pose, the PD's memory, waypoint, phase)
+  stepped by ``control.input_output_response`` over the mission's length; the robot is an
+  ideal 10 Hz unicycle (exact arc steps, no wheel dynamics).
+* **kit, like for like**: the same loop with the kit's own pieces (``Navigator.step`` and
+  ``arc_step``), 10 Hz, the same ideal unicycle; it must give the same poses.
+* **kit, default**: ``run_mission()``, the ``gazebo`` profile: 30 Hz plugin updates on the
+  1 kHz grid, the wheel ramp with its stale accumulator, traction-limited pieces (up to 3 arcs an
+  update), full-rate ground truth and an Odometry message at every update. About three times
+  the updates and more work in each: the like-for-like ratio is the fair one; the default's is
+  printed too.
+* **batch**: ``run_batch`` over the 100 x 100 (Kp, Kd) grid the sweep uses by default
+  (Kp 0.5..20, Kd -2..8), gazebo and burger profiles, as missions/s and per-mission cost
+  against the peer's one mission. Half the gazebo grid times out at 240 s (2400 ticks each),
+  so its missions are ~3 times longer than the peer's.
+
+Timings are the best of several runs (process CPU time for the single missions, wall time for
+the rest), all in this one process, one after the other.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import resource
+import subprocess
+import sys
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import control as ct  # noqa: E402
+
+import turtlesim2d  # noqa: E402
+from turtlesim2d.assignment import SQUARE  # noqa: E402
+from turtlesim2d.batch import run_batch  # noqa: E402
+from turtlesim2d.mission import DEFAULT_GAINS, Gains, Navigator, run_mission  # noqa: E402
+from turtlesim2d.model import arc_step  # noqa: E402
+
+T = 0.1
+TWO_PI = 2.0 * math.pi
+GAINS = DEFAULT_GAINS
+
+
+def best(fn, repeat: int, clock=time.process_time):
+    """Return (best time, last result) of ``repeat`` calls."""
+    times, result = [], None
+    for _ in range(repeat):
+        t0 = clock()
+        result = fn()
+        times.append(clock() - t0)
+    return min(times), result
+
+
+def wrap(a: float) -> float:
+    r = math.remainder(a, TWO_PI)
+    return r - TWO_PI if r >= math.pi else r
+
+
+# -- the two like-for-like missions ---------------------------------------------------------
+
+
+def kit_unicycle(gains: Gains = GAINS, max_steps: int = 2400):
+    """The seed's loop with the kit's Navigator on an ideal 10 Hz unicycle, to the stop."""
+    nav = Navigator(SQUARE, gains)
+    x = y = th = 0.0
+    poses = []
+    for _ in range(max_steps):
+        if nav.phase == "done":
+            break
+        v, w = nav.step(x, y, wrap(th))
+        x, y, th = arc_step(x, y, th, v, w, T)
+        poses.append((x, y, th))
+    return np.array(poses)
+
+
+def peer_system(gains: Gains = GAINS):
+    """The same loop as a python-control discrete nonlinear system."""
+    wps = [tuple(map(float, p)) for p in SQUARE]
+    kp, kd, kv, vmax = gains.kp, gains.kd, gains.kv, gains.max_speed
+    align, stop = gains.align_tolerance, gains.stop_tolerance
+
+    def update(t, s, u, params):
+        x, y, th, eprev, idx, phase, first = s
+        idx, phase = int(idx), int(phase)
+        v = w = 0.0
+        if phase != 2:
+            tx, ty = wps[idx]
+            dx, dy = tx - x, ty - y
+            dist = math.hypot(dx, dy)
+            if phase == 1 and dist < stop:
+                idx += 1
+                phase = 2 if idx == len(wps) else 0
+                first, eprev = 1.0, 0.0
+            else:
+                if first:
+                    eprev, first = 0.0, 0.0
+                e = wrap(math.atan2(dy, dx) - wrap(th))
+                w = kp * e + kd * (e - eprev)
+                eprev = e
+                if phase == 0 and abs(e) < align:
+                    phase = 1
+                if phase == 1:
+                    v = min(kv * dist, vmax)
+        x, y, th = arc_step(x, y, th, v, w, T)
+        return [x, y, th, eprev, idx, phase, first]
+
+    return ct.nlsys(update, None, dt=T, states=7, inputs=0, outputs=7, name="square")
+
+
+def peer_mission(system, steps: int):
+    times = np.arange(steps + 1) * T
+    return ct.input_output_response(system, times, 0, X0=[0, 0, 0, 0, 0, 0, 1])
+
+
+# -- pieces of the benchmark ----------------------------------------------------------------
+
+
+def single_missions(repeat: int) -> dict:
+    kit_time, poses = best(kit_unicycle, repeat)
+    steps = len(poses)
+    system = peer_system()
+    peer_time, response = best(lambda: peer_mission(system, steps), repeat)
+    peer_poses = response.states[:3, 1:].T
+    agree = float(np.max(np.abs(peer_poses - poses)))
+    gz_time, gz = best(lambda: run_mission(), repeat)
+    bg_time, bg = best(lambda: run_mission(profile="burger"), repeat)
+    return {
+        "mission_steps_10hz": steps,
+        "peer_python_control_s": peer_time,
+        "peer_per_step_us": peer_time / steps * 1e6,
+        "kit_like_for_like_s": kit_time,
+        "like_for_like_ratio": peer_time / kit_time,
+        "like_for_like_max_pose_difference": agree,
+        "kit_default_gazebo_s": gz_time,
+        "kit_default_gazebo_mission_s": gz.mission_time,
+        "kit_default_gazebo_updates": len(gz.trajectory) - 1,
+        "default_gazebo_ratio": peer_time / gz_time,
+        "kit_burger_s": bg_time,
+        "kit_burger_mission_s": bg.mission_time,
+        "burger_ratio": peer_time / bg_time,
+    }
+
+
+def grid(n: int):
+    return np.meshgrid(np.linspace(0.5, 20.0, n), np.linspace(-2.0, 8.0, n))
+
+
+def batches(n: int, peer_mission_s: float) -> dict:
+    KP, KD = grid(n)
+    out = {}
+    for profile, workers in (("gazebo", 1), ("gazebo", 2), ("burger", 1), ("burger", 2)):
+        t0 = time.perf_counter()
+        c0 = time.process_time()
+        r = run_batch(KP, KD, profile=profile, workers=workers)
+        wall = time.perf_counter() - t0
+        cpu = time.process_time() - c0
+        per_mission = wall / KP.size
+        out[f"{profile}_workers{workers}"] = {
+            "missions": KP.size,
+            "wall_s": wall,
+            "parent_cpu_s": cpu,
+            "missions_per_s": KP.size / wall,
+            "per_mission_us": per_mission * 1e6,
+            "peer_per_mission_over_ours": peer_mission_s / per_mission,
+            "mission_ticks": r.stats["mission_ticks"],
+            "core_ns_per_mission_tick": wall * r.stats["workers"] / r.stats["mission_ticks"] * 1e9,
+            "passed": int(r.passed.sum()),
+            "timed_out": int(r.timed_out.sum()),
+            "workers": r.stats["workers"],
+        }
+    return out
+
+
+def batch_memory(n: int) -> dict:
+    KP, KD = grid(n)
+    tracemalloc.start()
+    run_batch(KP, KD, profile="gazebo", workers=1)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    return {
+        "gazebo_grid_tracemalloc_peak_MB": peak / 1e6,
+        "per_mission_kB": peak / KP.size / 1e3,
+        "process_max_rss_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3,
+        "children_max_rss_MB": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1e3,
+    }
+
+
+def grade_script_in_process(repeat: int) -> dict:
+    try:
+        from turtlesim2d.runtime import grade_script
+    except ImportError:
+        return {"available": False, "note": "turtlesim2d.runtime is not available"}
+    script = ROOT / "tests" / "scripts" / "correct_pd.py"
+    if not script.exists():
+        return {"available": False, "note": f"{script} is missing"}
+    wall, result = best(lambda: grade_script(script), repeat, clock=time.perf_counter)
+    return {
+        "available": True,
+        "script": str(script.relative_to(ROOT)),
+        "wall_s": wall,
+        "verdict": result.verdict,
+    }
+
+
+def notebook_suite() -> dict:
+    cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "notebooks/"]
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=False)
+    wall = time.perf_counter() - t0
+    tail = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else proc.stderr[-300:]
+    return {
+        "command": " ".join(["python", *cmd[1:]]),
+        "wall_s": wall,
+        "returncode": proc.returncode,
+        "summary": tail,
+        "notebooks": sorted(p.name for p in (ROOT / "notebooks").glob("*.ipynb")),
+    }
+
+
+# -- report ---------------------------------------------------------------------------------
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="a 30 x 30 grid, fewer repeats")
+    parser.add_argument("--no-notebooks", action="store_true", help="skip the nbval run")
+    parser.add_argument("-o", "--output", default=str(ROOT / "benchmarks" / "results.json"))
+    args = parser.parse_args(argv)
+    n = 30 if args.quick else 100
+    repeat = 3 if args.quick else 7
+
+    results: dict = {
+        "machine": {
+            "python": platform.python_version(),
+            "numpy": np.__version__,
+            "control": ct.__version__,
+            "turtlesim2d": turtlesim2d.__version__,
+            "cpus": os.cpu_count(),
+            "load_average_start": os.getloadavg(),
+        },
+        "grid": n,
+    }
+    print(
+        f"turtlesim2d benchmark, {time.strftime('%Y-%m-%d %H:%M')}, {os.cpu_count()} CPUs, "
+        f"load {os.getloadavg()[0]:.2f}"
+    )
+
+    s = single_missions(repeat)
+    results["single_mission"] = s
+    print(f"\n1. One square mission (best of {repeat}, CPU time)")
+    print(
+        f"   peer: python-control nlsys(dt=0.1) + input_output_response, "
+        f"{s['mission_steps_10hz']} steps: {s['peer_python_control_s'] * 1e3:8.2f} ms "
+        f"({s['peer_per_step_us']:.1f} us a step)"
+    )
+    print(
+        f"   kit, like for like (Navigator + arc_step, 10 Hz unicycle): "
+        f"{s['kit_like_for_like_s'] * 1e3:8.2f} ms   ratio {s['like_for_like_ratio']:5.1f}x"
+        f"   (poses agree to {s['like_for_like_max_pose_difference']:.1e})"
+    )
+    print(
+        f"   kit, default run_mission() gazebo ({s['kit_default_gazebo_updates']} 30 Hz updates,"
+        f" {s['kit_default_gazebo_mission_s']:.1f} s): {s['kit_default_gazebo_s'] * 1e3:8.2f} ms"
+        f"   ratio {s['default_gazebo_ratio']:5.1f}x"
+    )
+    print(
+        f"   kit, run_mission(profile='burger') ({s['kit_burger_mission_s']:.1f} s simulated): "
+        f"{s['kit_burger_s'] * 1e3:8.2f} ms   ratio {s['burger_ratio']:5.1f}x"
+    )
+
+    b = batches(n, s["peer_python_control_s"])
+    results["batch"] = b
+    print(f"\n2. The {n} x {n} (Kp, Kd) grid, run_batch (wall time)")
+    for key, r in b.items():
+        print(
+            f"   {key:16s} {r['wall_s']:6.2f} s  {r['missions_per_s']:8.0f} missions/s  "
+            f"{r['per_mission_us']:7.1f} us a mission = 1/{r['peer_per_mission_over_ours']:.0f}"
+            f" of the peer's; {r['core_ns_per_mission_tick']:.0f} core-ns a mission-tick; "
+            f"{r['passed']} pass, {r['timed_out']} time out"
+        )
+
+    mem = batch_memory(n)
+    results["memory"] = mem
+    print(
+        f"\n3. Memory of the gazebo grid (one process): tracemalloc peak "
+        f"{mem['gazebo_grid_tracemalloc_peak_MB']:.1f} MB ({mem['per_mission_kB']:.1f} kB a "
+        f"mission); max RSS {mem['process_max_rss_MB']:.0f} MB (workers "
+        f"{mem['children_max_rss_MB']:.0f} MB)"
+    )
+
+    g = grade_script_in_process(3)
+    results["grade_script"] = g
+    if g["available"]:
+        print(
+            f"\n4. Grading {g['script']} in-process (turtlesim2d.runtime.grade_script): "
+            f"{g['wall_s']:.2f} s wall; {g['verdict']}"
+        )
+    else:
+        print(f"\n4. Grading a script in-process: not available ({g['note']})")
+
+    if args.no_notebooks:
+        results["notebooks"] = {"skipped": True}
+        print("\n5. Notebook suite under nbval: skipped (--no-notebooks)")
+    else:
+        nb = notebook_suite()
+        results["notebooks"] = nb
+        print(
+            f"\n5. Notebook suite under nbval ({len(nb['notebooks'])} notebooks, "
+            f"`{nb['command']}`): {nb['wall_s']:.1f} s wall, exit {nb['returncode']}: "
+            f"{nb['summary']}"
+        )
+
+    results["machine"]["load_average_end"] = os.getloadavg()
+    out = Path(args.output)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(results, indent=2, allow_nan=False) + "\n")
+    print(f"\nwrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
