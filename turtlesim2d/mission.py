@@ -25,7 +25,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from turtlesim2d.angles import wrap_angle
 from turtlesim2d.assignment import CONTROL_RATE, SQUARE, TIME_LIMIT
 from turtlesim2d.controller import Controller, HeadingController
 from turtlesim2d.errors import InputError
@@ -45,8 +44,6 @@ __all__ = [
 
 #: Speed below which the robot counts as stopped (m/s and rad/s).
 STOPPED_SPEED = 1e-3
-
-_TWO_PI = 2.0 * math.pi
 
 
 @dataclass(frozen=True)
@@ -204,43 +201,20 @@ class Navigator:
             self.heading_error = 0.0
             return 0.0, 0.0
         desired = math.atan2(dy, dx)
-        heading = self.heading
         if self._first:
-            heading.setPoint(desired)
+            self.heading.setPoint(desired)
             self._first = False
         else:
-            heading.set_point = desired
-        if type(heading) is HeadingController:
-            # HeadingController.update written out (the same arithmetic, once a tick)
-            a = heading.set_point - theta
-            if a - a == 0.0:
-                r = math.remainder(a, _TWO_PI)
-                error = r - _TWO_PI if r >= math.pi else r
-            else:
-                error = wrap_angle(a)  # raises for a non-finite heading
-            p_term = heading.Kp * error
-            d_term = heading.Kd * (error - heading.previous_error)
-            heading.previous_error = error
-            omega = p_term + d_term
-        else:
-            omega = heading.update(theta)
-        self.heading_error = heading.previous_error
+            self.heading.set_point = desired
+        omega = self.heading.update(theta)
+        self.heading_error = self.heading.previous_error
         if self.phase == "turn":
             if abs(self.heading_error) < g.align_tolerance:
                 self.phase = "drive"
             else:
                 return 0.0, omega
         # P on distance: the error is -dist for a set point of 0, so negate the output.
-        distance = self.distance
-        if type(distance) is Controller:
-            error = distance.set_point - dist
-            p_term = distance.Kp * error
-            d_term = distance.Kd * (error - distance.previous_error)
-            distance.previous_error = error
-            out = p_term + d_term
-        else:
-            out = distance.update(dist)
-        v = min(-out, g.max_speed)
+        v = min(-self.distance.update(dist), g.max_speed)
         return v, omega
 
 
