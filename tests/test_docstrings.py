@@ -68,10 +68,11 @@ def documented_parameters(doc):
     """Names listed in the Parameters, Other Parameters and Attributes sections."""
     names = set()
     heads = list(SECTION.finditer(doc))
-    for head, nxt in zip(heads, [*heads[1:], None], strict=True):
+    ends = [h.start() for h in heads[1:]] + [len(doc)] if heads else []
+    for head, end in zip(heads, ends, strict=True):
         if head.group(1).strip() not in PARAMETER_SECTIONS:
             continue
-        body = doc[head.end() : nxt.start() if nxt else len(doc)]
+        body = doc[head.end() : end]
         for line in body.splitlines():
             if not line or line[0].isspace():
                 continue  # descriptions are indented
