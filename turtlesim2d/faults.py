@@ -49,7 +49,15 @@ import numpy as np
 
 from turtlesim2d.angles import wrap_angle
 from turtlesim2d.errors import InputError
-from turtlesim2d.model import BURGER, NS_PER_S, Burger, Geometry, Odometry, Profile
+from turtlesim2d.model import (
+    BURGER,
+    NS_PER_S,
+    Burger,
+    Geometry,
+    Odometry,
+    Profile,
+    finite_command,
+)
 
 __all__ = ["BLOCK", "NOMINAL", "FaultStreams", "Faults", "FaultyBurger", "SlipEpisode"]
 
@@ -453,9 +461,7 @@ class FaultyBurger(Burger):
         omega : float
             ``angular.z`` (rad/s).
         """
-        v, omega = float(v), float(omega)
-        if not (math.isfinite(v) and math.isfinite(omega)):
-            raise InputError(f"cmd_vel must be finite, got linear.x={v}, angular.z={omega}")
+        v, omega = finite_command(v, omega)
         f = self.faults
         if f.command_latency_ticks:
             self._cmd_ticks.append([f.command_latency_ticks, v, omega])

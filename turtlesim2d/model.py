@@ -46,6 +46,7 @@ __all__ = [
     "Profile",
     "arc_step",
     "body_twist",
+    "finite_command",
     "get_profile",
     "wheel_speeds",
 ]
@@ -353,6 +354,30 @@ class Odometry:
         return self.stamp_ns / NS_PER_S
 
 
+def finite_command(v: float, omega: float) -> tuple[float, float]:
+    """Check a ``cmd_vel`` and return it as floats.
+
+    Parameters
+    ----------
+    v, omega : float
+        ``linear.x`` (m/s) and ``angular.z`` (rad/s).
+
+    Returns
+    -------
+    v, omega : float
+        The command.
+
+    Raises
+    ------
+    InputError
+        If either is NaN or infinite (the plugin would pass it on to the physics engine).
+    """
+    v, omega = float(v), float(omega)
+    if not (math.isfinite(v) and math.isfinite(omega)):
+        raise InputError(f"cmd_vel must be finite, got linear.x={v}, angular.z={omega}")
+    return v, omega
+
+
 def _toward(value: float, target: float, max_change: float) -> float:
     """Move ``value`` toward ``target`` by at most ``max_change``."""
     return value + min(max(target - value, -max_change), max_change)
@@ -440,11 +465,7 @@ class Burger:
         omega : float
             ``angular.z`` (rad/s).
         """
-        v, omega = float(v), float(omega)
-        if not (math.isfinite(v) and math.isfinite(omega)):
-            # The plugin would pass NaN to the physics engine; we refuse it.
-            raise InputError(f"cmd_vel must be finite, got linear.x={v}, angular.z={omega}")
-        self._cmd = (v, omega)
+        self._cmd = finite_command(v, omega)
         self._cmd_received_ns = self.time_ns
 
     def reset(self) -> None:
