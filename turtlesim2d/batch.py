@@ -38,13 +38,17 @@ kind of verdict (a time-out stuck at the same vertex), not the same closest appr
 Cost
 ----
 Between two control ticks the wheels do not depend on the pose, so each tick interval is two
-phases: the wheel updates and traction pieces of each segment, in order, then the pose along
-all the pieces at once. Missions that end drop out of the arrays at the next chunk (every
-``chunk`` ticks): a finished mission stops costing time. The grader's checks run once a chunk
-on a bounding box of each mission's samples, and sample by sample only where a tolerance may
-be crossed, in blocks of columns. Memory, measured with tracemalloc on the 100 x 100 gazebo
-grid: 85 MB at the peak, about 8.5 kB a mission (the chunk's samples, 1.5 kB a mission at the
-default 32 ticks; the pieces of one tick; the grader's blocks and per-mission event lists).
+phases: the wheel updates and the ground speeds of each segment, in order, then the pose along
+all the segments at once. A segment is one arc for every mission whose wheels each slip
+throughout it or not at all (about nine in ten); only the missions where a wheel catches up
+inside a segment are split into the model's traction pieces, on those missions alone. Missions
+that end drop out of the arrays at the next chunk (every ``chunk`` ticks): a finished mission
+stops costing time. The grader's checks run once a chunk on a bounding box of each mission's
+samples, and on the samples themselves only where a tolerance may be crossed, in blocks of
+columns (entries and segment minima as whole-array reductions where no two tolerances
+overlap, sample by sample where they do). Memory, measured with tracemalloc on the 100 x 100
+gazebo grid: 50 MB at the peak, about 5 kB a mission (the chunk's samples, 1.5 kB a mission at
+the default 32 ticks; the arcs of one tick; the grader's blocks and per-mission event lists).
 With noise or drops, add 32 kB a mission for the current block of random numbers.
 """
 
@@ -82,7 +86,8 @@ _C1 = 6.28125
 _C2 = _TWO_PI - _C1
 #: Arcs whose half-angle is below this use the series rotation (error < 5e-16).
 _SERIES_LIMIT = 0.06
-#: Batches at least this large run rows that few missions need on those missions only.
+#: Batches at least this large split a segment into traction pieces only for the missions
+#: whose wheels stop slipping inside it (smaller ones split every mission).
 _SPARSE_FROM = 256
 #: Columns graded sample by sample at a time (bounds the grader's temporary arrays).
 _GRADE_BLOCK = 1024
@@ -311,28 +316,28 @@ def _wrap(a: np.ndarray) -> np.ndarray:
 
 def _wrap_small(a: np.ndarray) -> np.ndarray:
     """``wrap_angle`` exactly for |a| < 3 pi (a heading difference); ``a`` is overwritten."""
-    hi = a >= _PI
-    if hi.any():
-        a[hi] -= _TWO_PI  # exact (Sterbenz)
-    lo = a < -_PI
-    if lo.any():
-        a[lo] += _TWO_PI
+    np.subtract(a, _TWO_PI, out=a, where=a >= _PI)  # exact (Sterbenz)
+    np.add(a, _TWO_PI, out=a, where=a < -_PI)
     return a
 
 
-def _rotations(H: np.ndarray, H2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Return ``exp(i h)`` and ``sin(h) / h`` for an array of half-angles ``h``.
+def _arcs(S: np.ndarray, H: np.ndarray, half_dt) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``exp(i h)`` and the chord ``v dt sinc(h)`` of arcs with half-angles ``h``.
 
-    Series for ``|h| <= 0.06`` (truncation errors below 5e-16 in sinc, 5e-15 in cos),
-    ``cos``/``sin`` beyond.
+    ``S`` is the sum of the wheels' mean speeds (``2 v``) and ``half_dt`` half the arcs'
+    lengths. ``exp(i h)`` and ``sinc(h) = sin(h) / h`` come from their series where
+    ``|h| <= 0.06`` (truncation errors below 5e-16 in sinc, 5e-15 in cos), from ``cos`` and
+    ``sin`` beyond.
     """
+    H2 = H * H
     t = H2 * (1 / 5040)
     np.subtract(1 / 120, t, out=t)
     t *= H2
     np.subtract(1 / 6, t, out=t)
     t *= H2
     sinc = np.subtract(1.0, t, out=t)
-    c = H2 * (1 / 40320)
+    E = np.empty(H.shape, dtype=np.complex128)
+    c = np.multiply(H2, 1 / 40320, out=E.real)
     np.subtract(1 / 720, c, out=c)
     c *= H2
     np.subtract(1 / 24, c, out=c)
@@ -340,15 +345,19 @@ def _rotations(H: np.ndarray, H2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     np.subtract(0.5, c, out=c)
     c *= H2
     np.subtract(1.0, c, out=c)
-    E = np.empty(H.shape, dtype=np.complex128)
-    E.real = c
     np.multiply(H, sinc, out=E.imag)
-    if H2.max() > _SERIES_LIMIT * _SERIES_LIMIT:
-        big = H2 > _SERIES_LIMIT * _SERIES_LIMIT
-        hb = H[big]
-        sinc[big] = np.sin(hb) / hb
-        E[big] = np.exp(1j * hb)
-    return E, sinc
+    big = np.flatnonzero(H2 > _SERIES_LIMIT * _SERIES_LIMIT)
+    if big.size:
+        hb = np.take(H, big)
+        sb = np.sin(hb)
+        flat = E.reshape(-1)
+        flat.real[big] = np.cos(hb)
+        flat.imag[big] = sb
+        sb /= hb
+        sinc.reshape(-1)[big] = sb
+    chord = np.multiply(S, half_dt)  # v dt
+    chord *= sinc
+    return E, chord
 
 
 # ---------------------------------------------------------------------------------------------
@@ -449,33 +458,15 @@ _COLUMNS = (
 )
 
 
-class _Rows:
-    """The pieces of one tick interval: each row a length (s) and the wheels' mean speeds."""
-
-    def __init__(self, capacity: int, n: int) -> None:
-        self.length = np.empty((capacity, n))
-        self.mean = np.empty((capacity, 2, n))
-        self.count = 0
-
-    def add(self, length, mean) -> np.ndarray:
-        """Append a row; returns its mean-speed slot (filled from ``mean`` if given)."""
-        r = self.count
-        self.length[r] = length
-        if mean is not None:
-            self.mean[r] = mean
-        self.count = r + 1
-        return self.mean[r]
-
-
 class _Simulation:
     """State of the active missions; the arrays shrink as missions end.
 
     Between two control ticks the wheels do not depend on the pose, so each tick interval
-    runs in two phases: the wheel updates and the traction pieces of every segment, one
-    after the other (each piece a row: its length and the wheels' mean speeds), then the
-    pose along all the pieces at once (headings by cumulative sums, exactly as the model
-    adds them; directions by cumulative products of unit rotations; positions by
-    cumulative sums).
+    runs in two phases: the wheel updates and the ground speeds of every segment, one after
+    the other (each segment a row of mean wheel speeds, one arc; the few missions whose
+    wheel stops slipping inside it get the model's three pieces), then the pose along all
+    the segments (headings summed exactly as the model adds them; directions by products of
+    unit rotations; positions summed chord after chord).
     """
 
     def __init__(self, cfg, kp, kd, kv, vmax, fa, progress):
@@ -531,6 +522,10 @@ class _Simulation:
         self.end_sample = np.full(n, -1, dtype=np.int64)
         # --- the grader's bookkeeping
         self.tol2 = cfg.tolerance * cfg.tolerance
+        # whether two vertices' tolerances may overlap (with a margin for rounding)
+        gap = np.hypot(wp[:, None, 0] - wp[None, :, 0], wp[:, None, 1] - wp[None, :, 1])
+        gap[np.arange(self.M), np.arange(self.M)] = np.inf
+        self.overlapping = bool((gap <= 2.0 * cfg.tolerance * (1.0 + 1e-6)).any())
         self.started = np.zeros(n, dtype=bool)
         self.in_prev = np.zeros((M, n), dtype=bool)
         self.pending = np.zeros(n, dtype=bool)  # a segment starts at the next sample
@@ -543,8 +538,8 @@ class _Simulation:
         self.start_index = np.full(n, -1, dtype=np.int64)
         self.final_segmin = np.full((n, M), np.inf)
         self.final_seg_start = np.zeros(n, dtype=np.int64)
-        self.bufx: list[np.ndarray] = []
-        self.bufy: list[np.ndarray] = []
+        self.buf = np.empty((2, 3 * cfg.chunk + 2, n))  # the samples since the last grading
+        self.buf_count = 0
         self.buf_first = 0  # global index of the buffer's first sample
         self.n_samples = 0  # samples so far (the spawn sample is number 0)
         self.mission_ticks = 0
@@ -597,38 +592,76 @@ class _Simulation:
             return J
         return J * self.scale
 
-    def _segment(self, t0_ns: int, dt_ns: int, rows: _Rows) -> None:
-        """Run the ground speeds over one segment between events, as rows of pieces."""
+    def _segment(self, t0_ns: int, dt_ns: int, mean: np.ndarray, r: int, split: list) -> float:
+        """Run the ground speeds over one segment between events; returns its length (s).
+
+        Writes each mission's mean wheel speeds over the segment to ``mean``: where neither
+        wheel stops slipping inside the segment (each slips throughout or not at all), the
+        segment is one arc, as in the model. The missions where a wheel catches up inside it
+        (a few percent) are split into the model's three pieces, on those missions only
+        (all of them in a small batch); ``split`` receives ``(r, missions, lengths (3, k),
+        means (3, 2, k))``.
+        """
         dt = dt_ns / NS_PER_S
         J = self._scaled_joints(t0_ns)
         limit = self.limit
         if limit is None:
             self.G = J
-            rows.add(dt, J)
-            return
+            mean[...] = J
+            return dt
         G = self.G
-        D = J - G
-        if not D.any():  # no wheel slips: one arc at the ground speeds
-            rows.add(dt, G)
-            return
-        tau = np.abs(D, out=D)
+        D = np.subtract(J, G)
+        step = limit * dt
+        N = np.maximum(D, -step)
+        np.minimum(N, step, out=N)
+        N += G  # the model's one piece of length dt
+        np.add(G, N, out=mean)
+        mean *= 0.5
+        n = D.shape[1]
+        if n < _SPARSE_FROM:
+            idx = slice(None)
+        else:
+            # 0 < |d| / limit < dt for some wheel; the bound is loose by a few ulps (a mission
+            # split needlessly gets the same numbers from its three pieces, one of them full)
+            slip = np.abs(D, out=D)
+            part = slip < step * (1.0 + 1e-12)
+            part &= slip > 0.0
+            np.logical_or(part[0], part[1], out=part[0])
+            idx = np.flatnonzero(part[0])
+            if idx.size == 0:
+                self.G = N
+                return dt
+        if isinstance(idx, slice):
+            Jk, Gk = J, G
+        else:
+            Jk = np.take(J, idx, axis=1)
+            Gk = np.take(G, idx, axis=1)
+        tau = np.subtract(Jk, Gk)
+        np.abs(tau, out=tau)
         tau /= limit
         np.minimum(tau, dt, out=tau)
-        e1 = tau.min(axis=0)
-        e2 = tau.max(axis=0)
-        for piece in (e1, e2 - e1, dt - e2):
-            if not piece.any():
-                continue  # empty for every mission: the model skips it
-            step = limit * piece
-            N = J - G
-            np.maximum(N, -step, out=N)
-            np.minimum(N, step, out=N)
-            N += G
-            mean = rows.add(piece, None)
-            np.add(G, N, out=mean)
-            mean *= 0.5
-            G = N
-        self.G = G
+        k = tau.shape[1]
+        lengths = np.empty((3, k))
+        e1 = np.minimum(tau[0], tau[1], out=lengths[0])
+        e2 = np.maximum(tau[0], tau[1])
+        np.subtract(e2, e1, out=lengths[1])
+        np.subtract(dt, e2, out=lengths[2])
+        steps = lengths * limit
+        low = -steps
+        grounds = np.empty((4, 2, k))  # the ground speeds at the pieces' ends
+        grounds[0] = Gk
+        for j in range(3):
+            Nk = np.subtract(Jk, grounds[j], out=grounds[j + 1])
+            np.maximum(Nk, low[j], out=Nk)
+            np.minimum(Nk, steps[j], out=Nk)
+            Nk += grounds[j]
+        means = np.add(grounds[:3], grounds[1:])
+        means *= 0.5
+        N[0, idx] = grounds[3, 0]
+        N[1, idx] = grounds[3, 1]
+        split.append((r, idx, lengths, means))
+        self.G = N
+        return dt
 
     def _targets(self, t_ns: int) -> np.ndarray:
         prof = self.cfg.profile
@@ -660,7 +693,8 @@ class _Simulation:
             self.settled = True
             return
         D = T - self.J
-        snap = (np.abs(D) < 0.01).any(axis=0)
+        near = np.abs(D) < 0.01
+        snap = np.logical_or(near[0], near[1])
         if snap.all():
             self.J = T
             self.settled = True
@@ -669,113 +703,108 @@ class _Simulation:
         step = np.maximum(D, -max_change, out=D)
         np.minimum(step, max_change, out=step)
         if self.rule == "plugin":
-            step *= ~snap  # the accumulators move only where the wheels ramp
-            self.A = self.A + step
-            self.J = np.where(snap, T, self.A)
+            # the accumulators move only where the wheels ramp
+            np.add(self.A, step, out=self.A, where=~snap)
+            ramped = self.A
         else:  # simplified
-            self.J = np.where(snap, T, self.J + step)
+            ramped = self.J + step
+        self.J = np.where(snap, T, ramped)
 
-    # -- the robot, phase 2: the pose along the pieces -------------------------------
-    def _pose_along(self, x, y, th, z, P, Mv):
-        """Move poses along rows of pieces; returns x, y (2, R+1, n), th (R+1, n), z after."""
-        R, n = P.shape
-        V = Mv[:, 0] + Mv[:, 1]
-        V *= 0.5
-        W = Mv[:, 1] - Mv[:, 0]
-        W /= self.sep
-        H = 0.5 * W
-        H *= P  # the model's half = 0.5 * omega * dt
-        H2 = H * H
-        E, sinc = _rotations(H, H2)
-        TH = np.empty((R + 1, n))
-        TH[0] = th
-        np.multiply(H, 2.0, out=TH[1:])
-        D = np.empty((R, n), dtype=np.complex128)
-        XY = np.empty((2, R + 1, n))
-        XY[0, 0] = x
-        XY[1, 0] = y
-        for r in range(R):  # the model's order: one piece after the other
-            TH[r + 1] += TH[r]  # th + 2 half
-            np.multiply(z, E[r], out=D[r])  # exp(i (th + half)): the chord's direction
-            z = D[r] * E[r]  # exp(i th) after the piece
-        chord = V * P
-        chord *= sinc
-        np.multiply(chord, D.real, out=XY[0, 1:])
-        np.multiply(chord, D.imag, out=XY[1, 1:])
-        for r in range(R):
-            XY[:, r + 1] += XY[:, r]
-        return XY, TH, z
+    # -- the robot, phase 2: the pose along the arcs ---------------------------------
+    def _advance(self, R: int, P: np.ndarray, Mv: np.ndarray, split: list):
+        """Move the poses along ``R`` segments; returns x, y (2, R+1, n) and th (R+1, n).
 
-    def _integrate(self, rows: _Rows, wanted: list[int]) -> dict[int, tuple]:
-        """Move every mission along its pieces; returns (x, y, th) after the ``wanted`` rows.
-
-        Rows where most missions have an empty piece (typically the rare missions still
-        slipping when the others have caught up) are run only for the missions that need
-        them: the others go through the dense rows alone (an empty piece changes nothing),
-        and the few that need a sparse row go through every row, on their own.
+        The headings are the model's sums ``th + 2 half``, arc after arc; the chords'
+        directions ``exp(i (th + half))`` come from ``exp(i th)`` by unit rotations. The
+        missions in ``split`` go through their segment's three pieces instead.
         """
-        R = rows.count
         n = self.x.shape[0]
-        P = rows.length[:R]
-        Mv = rows.mean[:R]
-        sparse = None
-        if R > 1 and n >= _SPARSE_FROM:
-            nonempty = P > 0.0
-            share = np.count_nonzero(nonempty, axis=1)
-            thin = share * 2 < n
-            if thin.any() and not thin.all():
-                need = np.flatnonzero(nonempty[thin].any(axis=0))
-                if need.size * 3 < n:
-                    sparse = (thin, need)
-        if sparse is None:
-            XY, TH, z = self._pose_along(self.x, self.y, self.th, self.z, P, Mv)
-            self.x, self.y, self.th, self.z = XY[0, -1], XY[1, -1], TH[-1], z
-            return {r: (XY[0, r], XY[1, r], TH[r]) for r in wanted}
-        thin, need = sparse
-        dense = ~thin
-        XY, TH, z = self._pose_along(self.x, self.y, self.th, self.z, P[dense], Mv[dense])
-        row_of = np.concatenate([[0], np.cumsum(dense)])  # full row -> dense row
-        XYs, THs, zs = self._pose_along(
-            self.x[need],
-            self.y[need],
-            self.th[need],
-            self.z[need],
-            P[:, need],
-            Mv[:, :, need],
-        )
-        out = {}
-        for r in sorted(set(wanted) | {R}):
-            d = row_of[r]
-            xr, yr, tr = XY[0, d].copy(), XY[1, d].copy(), TH[d].copy()
-            xr[need], yr[need], tr[need] = XYs[0, r], XYs[1, r], THs[r]
-            out[r] = (xr, yr, tr)
-        z = z.copy()
-        z[need] = zs
-        self.x, self.y, self.th = out[R]
-        self.z = z
-        return out
+        XY = np.empty((2, R + 1, n))
+        TH = np.empty((R + 1, n))
+        XY[0, 0] = self.x
+        XY[1, 0] = self.y
+        TH[0] = self.th
+        z = self.z
+        if R == 0:
+            return XY, TH
+        # v dt = ((m0 + m1) / 2) dt and half = (omega / 2) dt, with the exact halving moved
+        # onto dt (the same products, bit for bit)
+        half_dt = 0.5 * P[:, None]
+        V = np.add(Mv[:, 0], Mv[:, 1])
+        H = np.subtract(Mv[:, 1], Mv[:, 0])
+        H /= self.sep  # omega
+        H *= half_dt
+        E, chord = _arcs(V, H, half_dt)
+        np.multiply(H, 2.0, out=TH[1:])
+        pieces = {}
+        if split:
+            # the split segments' pieces, all at once: (3, K)
+            Ls = np.concatenate([s[2] for s in split], axis=1)
+            Ms = np.concatenate([s[3] for s in split], axis=2)
+            Ls *= 0.5
+            Vs = np.add(Ms[:, 0], Ms[:, 1])
+            Hs = np.subtract(Ms[:, 1], Ms[:, 0])
+            Hs /= self.sep
+            Hs *= Ls
+            Es, chords = _arcs(Vs, Hs, Ls)
+            Hs *= 2.0
+            a = 0
+            for r, idx, lengths, _ in split:
+                b = a + lengths.shape[1]
+                pieces[r] = (idx, Hs[:, a:b], Es[:, a:b], chords[:, a:b])
+                a = b
+        D = np.empty(n, dtype=np.complex128)
+        X, Y = XY[0], XY[1]
+        for r in range(R):  # the model's order: one arc after the other
+            sub = pieces.get(r)
+            if sub is not None:
+                idx = sub[0]
+                th0, z0, x0, y0 = TH[r][idx], z[idx], X[r][idx], Y[r][idx]
+            TH[r + 1] += TH[r]  # th + 2 half
+            np.multiply(z, E[r], out=D)  # exp(i (th + half)): the chord's direction
+            z = D * E[r]  # exp(i th) after the arc
+            np.multiply(chord[r], D.real, out=X[r + 1])
+            X[r + 1] += X[r]
+            np.multiply(chord[r], D.imag, out=Y[r + 1])
+            Y[r + 1] += Y[r]
+            if sub is not None:
+                _, H2s, Es, cs = sub
+                for j in range(3):
+                    th0 = th0 + H2s[j]
+                    Dj = z0 * Es[j]
+                    z0 = Dj * Es[j]
+                    x0 = x0 + cs[j] * Dj.real
+                    y0 = y0 + cs[j] * Dj.imag
+                TH[r + 1][idx] = th0
+                z[idx] = z0
+                X[r + 1][idx] = x0
+                Y[r + 1][idx] = y0
+        self.x, self.y, self.th, self.z = X[R], Y[R], TH[R], z
+        return XY, TH
 
     def _interval(self, events: list) -> None:
         """Run the robot from one tick to the next: ``events`` are its (time, kind, ...)."""
-        rows = _Rows(3 * len(events), self.x.shape[0])
-        marks = []  # (row count, event) at each update
+        n = self.x.shape[0]
+        Mv = np.empty((len(events), 2, n))
+        P = np.empty(len(events))
+        split: list = []
+        marks = []  # (segments so far, ground speeds, message, read) at each update
+        R = 0
         t_prev = self.t_ns
         for t, kind, mc, u, read in events:
             if t > t_prev:
-                self._segment(t_prev, t - t_prev, rows)
+                P[R] = self._segment(t_prev, t - t_prev, Mv[R], R, split)
+                R += 1
                 t_prev = t
             if kind & _UPDATE:
-                marks.append((rows.count, self.G, u, read))
+                marks.append((R, self.G, u, read))
                 self._update_wheels(t, mc)
         self.t_ns = t_prev
-        if rows.count:
-            poses = self._integrate(rows, [m[0] for m in marks])
-        else:
-            poses = {0: (self.x, self.y, self.th)}
+        XY, TH = self._advance(R, P[:R], Mv[:R], split)
         for r, G, u, read in marks:
-            x, y, th = poses[r]
+            x, y = XY[0, r], XY[1, r]
             self._record_sample(x, y)
-            self._publish(u, x, y, th, G, read=read)
+            self._publish(u, x, y, TH[r], G, read=read)
 
     def _publish(self, u: int, x, y, th, G, *, read: bool) -> None:
         """Message number ``u`` (0 = spawn): what the controller receives."""
@@ -804,18 +833,24 @@ class _Simulation:
     def _control(self, now_ns: int) -> None:
         cfg = self.cfg
         alive = self.alive
-        og = self.oG
+        done = self.phase == 2
+        at_limit = now_ns >= self.clock.limit_ns
+        # at rest, from the odometry's twist: needed where a mission may stop (or all at the end)
+        cols = slice(None) if at_limit else np.flatnonzero(alive & done)
+        og = self.oG[:, cols]
         v_od = og[0] + og[1]
         v_od *= 0.5
         w_od = og[1] - og[0]
         w_od /= self.sep
         rest = np.abs(v_od) < STOPPED_SPEED
         rest &= np.abs(w_od) < STOPPED_SPEED
-        done = self.phase == 2
-        stop = alive & done & rest
-        if stop.any():
-            self._finish(np.flatnonzero(stop), now_ns, stopped=True, rest=rest)
-        if now_ns >= self.clock.limit_ns:
+        if at_limit:
+            stop = np.flatnonzero(alive & done & rest)
+        else:
+            stop = cols[rest]
+        if stop.size:
+            self._finish(stop, now_ns, stopped=True, rest=rest)
+        if at_limit:
             live = np.flatnonzero(self.alive)
             if live.size:
                 self._finish(live, now_ns, stopped=False, rest=rest)
@@ -873,23 +908,19 @@ class _Simulation:
 
     # -- the grader's bookkeeping ----------------------------------------------------
     def _record_sample(self, x: np.ndarray, y: np.ndarray) -> None:
-        if not self.bufx:
-            self.box = [x.copy(), x.copy(), y.copy(), y.copy()]
-        else:
-            box = self.box
-            np.minimum(box[0], x, out=box[0])
-            np.maximum(box[1], x, out=box[1])
-            np.minimum(box[2], y, out=box[2])
-            np.maximum(box[3], y, out=box[3])
-        self.bufx.append(x)
-        self.bufy.append(y)
+        c = self.buf_count
+        if c == self.buf.shape[1]:  # more updates a chunk than foreseen: grow the buffer
+            self.buf = np.concatenate([self.buf, np.empty_like(self.buf)], axis=1)
+        self.buf[0, c] = x
+        self.buf[1, c] = y
+        self.buf_count = c + 1
         self.n_samples += 1
 
     def _samples(self, cols: np.ndarray, nvalid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Return the buffered samples of some columns, (S, c); inf after a column's end."""
-        X = np.stack([b[cols] for b in self.bufx])
-        Y = np.stack([b[cols] for b in self.bufy])
-        S = X.shape[0]
+        S = self.buf_count
+        X = np.take(self.buf[0, :S], cols, axis=1)
+        Y = np.take(self.buf[1, :S], cols, axis=1)
         nv = nvalid[cols]
         if (nv < S).any():
             invalid = np.arange(S)[:, None] >= nv[None, :]
@@ -906,9 +937,9 @@ class _Simulation:
         segment starts) are checked sample by sample, and only columns that may improve a
         minimum have their distances computed.
         """
-        if not self.bufx:
+        S = self.buf_count
+        if not S:
             return
-        S = len(self.bufx)
         first = self.buf_first
         n = self.ids.shape[0]
         nvalid = np.full(n, S, dtype=np.int64)
@@ -916,7 +947,8 @@ class _Simulation:
         if ended.any():
             e = np.flatnonzero(ended)
             nvalid[e] = np.clip(self.end_sample[self.ids[e]] - first + 1, 0, S)
-        xmin, xmax, ymin, ymax = self.box
+        lo, hi = self.buf[:, :S].min(axis=1), self.buf[:, :S].max(axis=1)
+        xmin, xmax, ymin, ymax = lo[0], hi[0], lo[1], hi[1]
         tol2 = self.tol2
         M = self.M
         lb2 = np.empty((M, n))
@@ -958,7 +990,7 @@ class _Simulation:
             loud = self.pending[ci] | entering | (~self.started[ci] & leave.any(axis=0))
             li = np.flatnonzero(loud)
             if li.size:
-                self._grade_events(
+                self._grade_runs(
                     D2[:, :, li], inn[:, :, li], leave[:, li], ci[li], nvalid[ci[li]], first
                 )
             qi = np.flatnonzero(~loud)
@@ -970,21 +1002,126 @@ class _Simulation:
         # the other columns stay on one side of each tolerance: only minima can change
         rest = ~cand
         np.copyto(self.in_prev, inside & self.in_prev, where=rest[None, :])
-        for k in range(M):
-            need = lb2[k] < self.segmin[k]
-            need &= rest
-            need_cols = np.flatnonzero(need)
-            for b0 in range(0, need_cols.size, _GRADE_BLOCK):
-                cols = need_cols[b0 : b0 + _GRADE_BLOCK]
-                X, Y = self._samples(cols, nvalid)
-                X -= self.WX[k]
-                Y -= self.WY[k]
-                X *= X
-                Y *= Y
-                X += Y
-                self.segmin[k, cols] = np.minimum(self.segmin[k, cols], X.min(axis=0))
-        self.bufx, self.bufy = [], []
+        need = (lb2 < self.segmin).any(axis=0)
+        need &= rest
+        need_cols = np.flatnonzero(need)
+        for b0 in range(0, need_cols.size, _GRADE_BLOCK):
+            cols = need_cols[b0 : b0 + _GRADE_BLOCK]
+            X, Y = self._samples(cols, nvalid)
+            for k in range(M):  # a minimum that cannot improve stays as it is
+                dx = X - self.WX[k]
+                dy = Y - self.WY[k]
+                dx *= dx
+                dy *= dy
+                dx += dy
+                np.minimum(self.segmin[k, cols], dx.min(axis=0), out=dx[0])
+                self.segmin[k, cols] = dx[0]
+        self.buf_count = 0
         self.buf_first = first + S
+
+    def _grade_runs(self, D2, inn, leave, cols, nvalid, first) -> None:
+        """Do the bookkeeping of :meth:`_grade_events` for all samples at once.
+
+        Where no sample is inside two tolerances at once (the usual case), an entry is just
+        a sample inside a tolerance after one outside it, segments start at the first sample
+        away from the spawn point and after each entry, and their minima are reductions over
+        the runs of samples between them. Columns with overlapping insides (where a segment
+        start may count a vertex already inside) go through :meth:`_grade_events`.
+        """
+        if self.overlapping:
+            overlap = (np.count_nonzero(inn, axis=1) >= 2).any(axis=0)
+            overlap |= np.count_nonzero(self.in_prev[:, cols], axis=0) >= 2
+        else:  # no point is inside two tolerances
+            overlap = np.zeros(cols.size, dtype=bool)
+        if overlap.any():
+            o = np.flatnonzero(overlap)
+            self._grade_events(D2[:, :, o], inn[:, :, o], leave[:, o], cols[o], nvalid[o], first)
+            k = np.flatnonzero(~overlap)
+            if not k.size:
+                return
+            D2, inn, leave, cols, nvalid = (
+                D2[:, :, k],
+                inn[:, :, k],
+                leave[:, k],
+                cols[k],
+                nvalid[k],
+            )
+        S, M, c = D2.shape
+        ar = np.arange(c)
+        srange = np.arange(S)[:, None]
+        valid = srange < nvalid[None, :]
+        started0 = self.started[cols]
+        lv = leave & valid
+        lv &= ~started0[None, :]
+        new = lv.any(axis=0)
+        start_at = np.where(new, lv.argmax(axis=0), S)
+        act = srange >= start_at[None, :]
+        act |= started0[None, :]
+        act &= valid
+        inn_s = inn & act[:, None, :]
+        prev = np.empty_like(inn_s)
+        prev[0] = self.in_prev[:, cols]
+        prev[1:] = inn_s[:-1]
+        entry = inn_s & ~prev
+        has = entry[:, 0].copy()  # (S, c): any vertex entered
+        for k in range(1, M):
+            has |= entry[:, k]
+        boundary = np.empty((S, c), dtype=bool)
+        boundary[0] = self.pending[cols]
+        boundary[1:] = has[:-1]
+        boundary[start_at[new], ar[new]] = True
+        boundary &= valid
+        orig = self.ids[cols]
+        # vertex entries
+        es, ev, ec = np.nonzero(entry)
+        if es.size:
+            entries = self.entries
+            for s, v, j in zip((es + first).tolist(), ev.tolist(), orig[ec].tolist(), strict=True):
+                entries[j].append((s, v))
+        self.start_index[orig[new]] = first + start_at[new]
+        # segment minima: runs between boundaries (and from the chunk's start), per column
+        bc, bs = np.nonzero(boundary.T)  # by column, then sample
+        base = ar * S
+        mark = boundary.T.copy()
+        mark[:, 0] = True
+        offsets = np.flatnonzero(mark)  # run starts: boundaries and each column's start
+        flat = np.ascontiguousarray(D2.transpose(2, 0, 1)).reshape(c * S, M)
+        mins = np.minimum.reduceat(flat, offsets, axis=0)
+        run0 = np.searchsorted(offsets, base)  # the run from the chunk's first sample
+        carried = self.segmin[:, cols].T  # (c, M)
+        seg_start = self.seg_start[cols]
+        if not bc.size:
+            self.segmin[:, cols] = np.minimum(carried, mins[run0]).T
+        else:
+            runb = np.searchsorted(offsets, bc * S + bs)  # the run from each boundary
+            lead = np.ones(bc.size, dtype=bool)  # the column's first boundary
+            lead[1:] = bc[1:] != bc[:-1]
+            closed = np.empty((bc.size, M))
+            closed[1:] = mins[runb[:-1]]
+            lc = bc[lead]
+            closed_lead = carried[lc]
+            after = bs[lead] > 0  # samples of the carried segment before the first boundary
+            np.minimum(closed_lead, mins[run0[lc]], out=closed_lead, where=after[:, None])
+            closed[lead] = closed_lead
+            starts = np.empty(bc.size, dtype=np.int64)
+            starts[1:] = bs[:-1] + first
+            starts[lead] = seg_start[lc]
+            segments = self.segments
+            for j, st, m in zip(orig[bc].tolist(), starts.tolist(), closed, strict=True):
+                segments[j].append((st, m))
+            tail = np.ones(bc.size, dtype=bool)  # the column's last boundary
+            tail[:-1] = bc[:-1] != bc[1:]
+            new_min = np.minimum(carried, mins[run0])
+            new_min[bc[tail]] = mins[runb[tail]]
+            seg_start[bc[tail]] = bs[tail] + first
+            self.segmin[:, cols] = new_min.T
+            self.seg_start[cols] = seg_start
+        last = nvalid - 1
+        self.started[cols] = started0 | new
+        self.pending[cols] = has[last, ar]
+        self.in_prev[:, cols] = inn_s[last, :, ar].T
+        e_last = entry[last, :, ar]  # (c, M)
+        self.kmin[cols] = np.where(e_last.any(axis=1), e_last.argmax(axis=1), -1)
 
     def _grade_events(self, D2, inn, leave, cols, nvalid, first) -> None:
         """Sample-by-sample bookkeeping for the columns where a segment or entry happens."""
@@ -1047,6 +1184,7 @@ class _Simulation:
         keep = np.flatnonzero(self.alive)
         for name in _COLUMNS:
             setattr(self, name, getattr(self, name)[..., keep])
+        self.buf = np.empty((2, self.buf.shape[1], keep.size))  # graded: empty
         self.pipe = [(a[keep], b[keep]) for a, b in self.pipe]
         if self.targets is not None:
             self.targets = self.targets[:, keep]
