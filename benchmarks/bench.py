@@ -47,6 +47,7 @@ sys.path.insert(0, str(ROOT))
 import control as ct  # noqa: E402
 
 import turtlesim2d  # noqa: E402
+from turtlesim2d.angles import wrap_angle  # noqa: E402
 from turtlesim2d.assignment import SQUARE  # noqa: E402
 from turtlesim2d.batch import run_batch  # noqa: E402
 from turtlesim2d.mission import DEFAULT_GAINS, Gains, Navigator, run_mission  # noqa: E402
@@ -67,7 +68,7 @@ def best(fn, repeat: int, clock=time.process_time):
     return min(times), result
 
 
-def wrap(a: float) -> float:
+def wrap(a: float) -> float:  # the peer's own wrap (the kit uses turtlesim2d.wrap_angle)
     r = math.remainder(a, TWO_PI)
     return r - TWO_PI if r >= math.pi else r
 
@@ -83,7 +84,7 @@ def kit_unicycle(gains: Gains = GAINS, max_steps: int = 2400):
     for _ in range(max_steps):
         if nav.phase == "done":
             break
-        v, w = nav.step(x, y, wrap(th))
+        v, w = nav.step(x, y, wrap_angle(th))
         x, y, th = arc_step(x, y, th, v, w, T)
         poses.append((x, y, th))
     return np.array(poses)

@@ -58,7 +58,7 @@ def wrap_angle(angle: float | npt.ArrayLike) -> float | np.ndarray:
     >>> wrap_angle([0.0, 2 * math.pi, 7.0])
     array([0.        , 0.        , 0.71681469])
     """
-    if isinstance(angle, int | float):
+    if isinstance(angle, (float, int)):  # a tuple: cheaper than a union on this hot path
         a = float(angle)
         if not math.isfinite(a):
             raise ValueError(
