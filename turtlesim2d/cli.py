@@ -339,6 +339,27 @@ def _add_robust_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _add_mission_options(parser: argparse.ArgumentParser) -> None:
+    """Add the options that ``mission`` and ``sweep`` share: --kv, --max-speed, --profile."""
+    from turtlesim2d.mission import DEFAULT_GAINS
+
+    parser.add_argument(
+        "--kv", type=_number, default=DEFAULT_GAINS.kv, help="distance P gain, 1/s (%(default)s)"
+    )
+    parser.add_argument(
+        "--max-speed",
+        type=_number,
+        default=DEFAULT_GAINS.max_speed,
+        help="speed cap, m/s (%(default)s)",
+    )
+    parser.add_argument(
+        "--profile",
+        choices=sorted(PROFILES),
+        default="gazebo",
+        help="robot behaviour (%(default)s)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Build the argument parser.
 
@@ -364,21 +385,7 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument(
         "--kd", type=_number, default=DEFAULT_GAINS.kd, help="heading PD Kd per tick (%(default)s)"
     )
-    m.add_argument(
-        "--kv", type=_number, default=DEFAULT_GAINS.kv, help="distance P gain, 1/s (%(default)s)"
-    )
-    m.add_argument(
-        "--max-speed",
-        type=_number,
-        default=DEFAULT_GAINS.max_speed,
-        help="speed cap, m/s (%(default)s)",
-    )
-    m.add_argument(
-        "--profile",
-        choices=sorted(PROFILES),
-        default="gazebo",
-        help="robot behaviour (%(default)s)",
-    )
+    _add_mission_options(m)
     m.add_argument("--dt", type=_number, default=0.1, help="control period, s (%(default)s)")
     m.add_argument(
         "--waypoints", type=_waypoints, default=None, help="waypoints as 'x,y x,y ...' (the square)"
@@ -456,18 +463,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=[-2.0, 8.0, 40],
         help="Kd grid (default -2 8 40)",
     )
-    w.add_argument(
-        "--kv", type=_number, default=DEFAULT_GAINS.kv, help="distance P gain, 1/s (%(default)s)"
-    )
-    w.add_argument(
-        "--max-speed",
-        type=_number,
-        default=DEFAULT_GAINS.max_speed,
-        help="speed cap, m/s (%(default)s)",
-    )
-    w.add_argument(
-        "--profile", choices=sorted(PROFILES), default="gazebo", help="robot (%(default)s)"
-    )
+    _add_mission_options(w)
     w.add_argument(
         "-o",
         "--output",
