@@ -13,13 +13,16 @@ What each side computes
   ``arc_step``), 10 Hz, the same ideal unicycle; it must give the same poses.
 * **kit, default**: ``run_mission()``, the ``gazebo`` profile: 30 Hz plugin updates on the
   1 kHz grid, the wheel ramp with its stale accumulator, traction-limited pieces (up to 3 arcs an
-  update), full-rate ground truth and an Odometry message at every update. About three times
-  the updates and more work in each: the like-for-like ratio is the fair one; the default's is
-  printed too.
+  update), full-rate ground truth and an Odometry message at every update: about three times
+  the updates of the peer's loop and more work in each. It runs compiled
+  (``turtlesim2d.kernel``); ``run_mission(engine="python")``, the reference in plain Python
+  that gives the same numbers, is timed too.
 * **batch**: ``run_batch`` over the 100 x 100 (Kp, Kd) grid the sweep uses by default
-  (Kp 0.5..20, Kd -2..8), gazebo and burger profiles, as missions/s and per-mission cost
-  against the peer's one mission. Half the gazebo grid times out at 240 s (2400 ticks each),
-  so its missions are ~3 times longer than the peer's.
+  (Kp 0.5..20, Kd -2..8), gazebo and burger profiles, on 1 and 2 threads, as missions/s and
+  per-mission cost against the peer's one mission. Half the gazebo grid times out at 240 s
+  (2400 ticks each), so its missions are ~3 times longer than the peer's.
+* **memory**: the peak resident memory of a process that flies the gazebo grid, less that of
+  the same process flying one mission (numba allocates outside Python's tracemalloc).
 
 Timings are the best of several runs (process CPU time for the single missions, wall time for
 the rest), all in this one process, one after the other.
@@ -32,11 +35,9 @@ import json
 import math
 import os
 import platform
-import resource
 import subprocess
 import sys
 import time
-import tracemalloc
 from pathlib import Path
 
 import numpy as np
@@ -139,8 +140,14 @@ def single_missions(repeat: int) -> dict:
     peer_time, response = best(lambda: peer_mission(system, steps), repeat)
     peer_poses = response.states[:3, 1:].T
     agree = float(np.max(np.abs(peer_poses - poses)))
+    run_mission()  # compile (or load numba's cache) before timing
     gz_time, gz = best(lambda: run_mission(), repeat)
     bg_time, bg = best(lambda: run_mission(profile="burger"), repeat)
+    gz_py_time, gz_py = best(lambda: run_mission(engine="python"), max(2, repeat // 2))
+    bg_py_time, _ = best(lambda: run_mission(engine="python", profile="burger"), 2)
+    same = bool(np.array_equal(gz.trajectory.x, gz_py.trajectory.x)) and bool(
+        np.array_equal(gz.trajectory.y, gz_py.trajectory.y)
+    )
     return {
         "mission_steps_10hz": steps,
         "peer_python_control_s": peer_time,
@@ -155,6 +162,10 @@ def single_missions(repeat: int) -> dict:
         "kit_burger_s": bg_time,
         "kit_burger_mission_s": bg.mission_time,
         "burger_ratio": peer_time / bg_time,
+        "kit_python_reference_gazebo_s": gz_py_time,
+        "python_reference_gazebo_ratio": peer_time / gz_py_time,
+        "kit_python_reference_burger_s": bg_py_time,
+        "compiled_equals_python_reference": same,
     }
 
 
@@ -188,17 +199,34 @@ def batches(n: int, peer_mission_s: float) -> dict:
     return out
 
 
+_MEMORY_PROBE = """
+import resource, sys
+import numpy as np
+from turtlesim2d.batch import run_batch
+n = int(sys.argv[1])
+KP, KD = np.meshgrid(np.linspace(0.5, 20.0, n), np.linspace(-2.0, 8.0, n))
+r = run_batch(KP, KD, profile="gazebo", workers=1)
+print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, r.passed.sum())
+"""
+
+
 def batch_memory(n: int) -> dict:
-    KP, KD = grid(n)
-    tracemalloc.start()
-    run_batch(KP, KD, profile="gazebo", workers=1)
-    _, peak = tracemalloc.get_traced_memory()
-    tracemalloc.stop()
+    def peak(k: int) -> float:
+        out = subprocess.run(
+            [sys.executable, "-c", _MEMORY_PROBE, str(k)],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        return int(out.stdout.split()[0]) / 1e3  # kB -> MB
+
+    base, full = peak(1), peak(n)
     return {
-        "gazebo_grid_tracemalloc_peak_MB": peak / 1e6,
-        "per_mission_kB": peak / KP.size / 1e3,
-        "process_max_rss_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3,
-        "children_max_rss_MB": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1e3,
+        "one_mission_process_max_rss_MB": base,
+        "gazebo_grid_process_max_rss_MB": full,
+        "gazebo_grid_extra_MB": full - base,
+        "per_mission_kB": (full - base) * 1e3 / (n * n),
     }
 
 
@@ -284,6 +312,13 @@ def main(argv: list[str] | None = None) -> int:
         f"   kit, run_mission(profile='burger') ({s['kit_burger_mission_s']:.1f} s simulated): "
         f"{s['kit_burger_s'] * 1e3:8.2f} ms   ratio {s['burger_ratio']:5.1f}x"
     )
+    print(
+        f"   (the same in plain Python, engine='python': gazebo "
+        f"{s['kit_python_reference_gazebo_s'] * 1e3:.2f} ms, ratio "
+        f"{s['python_reference_gazebo_ratio']:.1f}x; burger "
+        f"{s['kit_python_reference_burger_s'] * 1e3:.2f} ms; compiled == python: "
+        f"{s['compiled_equals_python_reference']})"
+    )
 
     b = batches(n, s["peer_python_control_s"])
     results["batch"] = b
@@ -299,10 +334,10 @@ def main(argv: list[str] | None = None) -> int:
     mem = batch_memory(n)
     results["memory"] = mem
     print(
-        f"\n3. Memory of the gazebo grid (one process): tracemalloc peak "
-        f"{mem['gazebo_grid_tracemalloc_peak_MB']:.1f} MB ({mem['per_mission_kB']:.1f} kB a "
-        f"mission); max RSS {mem['process_max_rss_MB']:.0f} MB (workers "
-        f"{mem['children_max_rss_MB']:.0f} MB)"
+        f"\n3. Memory of the gazebo grid (max RSS of a process, one thread): "
+        f"{mem['gazebo_grid_process_max_rss_MB']:.0f} MB, "
+        f"{mem['gazebo_grid_extra_MB']:.1f} MB more than for one mission "
+        f"({mem['per_mission_kB']:.2f} kB a mission)"
     )
 
     g = grade_script_in_process(3)

@@ -18,6 +18,8 @@ STUCK = [(8.5, 0.0), (10.0, -1.0), (12.0, 2.0)]
 
 def single(kp, kd, kv=1.0, max_speed=0.5, waypoints=None, robot=None, profile="gazebo"):
     kwargs = {} if waypoints is None else {"waypoints": waypoints}
+    if robot is None:  # the reference: Navigator and Burger in Python
+        kwargs["engine"] = "python"
     result = run_mission(
         kp=kp, kd=kd, kv=kv, max_speed=max_speed, profile=profile, robot=robot, **kwargs
     )
@@ -25,12 +27,10 @@ def single(kp, kd, kv=1.0, max_speed=0.5, waypoints=None, robot=None, profile="g
 
 
 def assert_same(batch, i, result, grade):
-    """Row ``i`` of the batch is the single mission: times exact, distances to 1e-9 m."""
+    """Row ``i`` of the batch is the single mission, value for value."""
     times = [np.nan if v.time is None else v.time for v in result.visits]
     np.testing.assert_array_equal(batch.visit_time[i], times)
-    np.testing.assert_allclose(
-        batch.visit_distance[i], [v.distance for v in result.visits], rtol=0, atol=1e-9
-    )
+    np.testing.assert_array_equal(batch.visit_distance[i], [v.distance for v in result.visits])
     assert batch.mission_time[i] == result.mission_time
     assert batch.timed_out[i] == result.timed_out
     assert batch.stopped[i] == result.stopped
@@ -38,8 +38,8 @@ def assert_same(batch, i, result, grade):
     np.testing.assert_array_equal(
         batch.vertex_time[i], [np.nan if v.time is None else v.time for v in grade.vertices]
     )
-    np.testing.assert_allclose(
-        batch.vertex_distance[i], [v.min_distance for v in grade.vertices], rtol=0, atol=1e-9
+    np.testing.assert_array_equal(
+        batch.vertex_distance[i], [v.min_distance for v in grade.vertices]
     )
     assert batch.vertices_reached[i] == grade.vertices_reached
     assert batch.score[i] == grade.score
@@ -105,30 +105,31 @@ def test_grading_rules_on_unusual_waypoints(waypoints):
         assert_same(batch, i, *single(kp[i], kd[i], waypoints=waypoints))
 
 
-def test_chunk_size_and_workers_do_not_change_the_results(monkeypatch):
+def test_threads_and_groups_do_not_change_the_results(monkeypatch):
     kp, kd = np.meshgrid([1.0, 3.0, 6.0, 11.0], [-1.0, 0.5, 3.0])
     limit = 70.0  # some missions end, some are cut
-    reference = run_batch(kp, kd, chunk=32, time_limit=limit)
-    monkeypatch.setattr(batch_module, "_MIN_PER_WORKER", 1)
-    parallel = run_batch(kp, kd, chunk=5, workers=2, time_limit=limit)
-    assert parallel.stats["workers"] == 2
+    reference = run_batch(kp, kd, time_limit=limit, workers=1)
+    monkeypatch.setattr(batch_module, "GROUP", 5)
+    threaded = run_batch(kp, kd, time_limit=limit, workers=2)
     assert reference.timed_out.any() and not reference.timed_out.all()
-    for other in (run_batch(kp, kd, chunk=1, time_limit=limit), parallel):
-        for name in ("mission_time", "visit_time", "vertex_time", "vertex_reached"):
-            np.testing.assert_array_equal(getattr(other, name), getattr(reference, name))
-        np.testing.assert_allclose(other.visit_distance, reference.visit_distance, atol=1e-12)
-        np.testing.assert_allclose(other.vertex_distance, reference.vertex_distance, atol=1e-12)
+    for name in (
+        "mission_time",
+        "visit_time",
+        "visit_distance",
+        "vertex_time",
+        "vertex_reached",
+        "vertex_distance",
+    ):
+        np.testing.assert_array_equal(getattr(threaded, name), getattr(reference, name))
 
 
-def test_sparse_rows_and_small_grading_blocks_do_not_change_the_results(monkeypatch):
-    # big batches run rare traction pieces on the few missions that need them, and grade in
-    # blocks of columns: force both on a small batch and compare with run_mission
-    monkeypatch.setattr(batch_module, "_SPARSE_FROM", 2)
-    monkeypatch.setattr(batch_module, "_GRADE_BLOCK", 3)
-    rng = np.random.default_rng(11)
-    kp = np.concatenate([rng.uniform(0.5, 8.0, 7), [g[0] for g in STUCK]])
-    kd = np.concatenate([rng.uniform(-2.0, 4.0, 7), [g[1] for g in STUCK]])
+def test_chaotic_gains_agree_too():
+    # unstable loops: tiny differences would grow, so only an exact transcription agrees
+    rng = np.random.default_rng(5)
+    kp = rng.uniform(9.0, 20.0, 6)
+    kd = rng.uniform(-2.0, 0.0, 6)
     batch = run_batch(kp, kd)
+    assert batch.timed_out.all()
     for i in range(kp.size):
         assert_same(batch, i, *single(kp[i], kd[i]))
 
@@ -146,10 +147,11 @@ def test_broadcasting_and_result_helpers():
     assert batch.stats["mission_ticks"] > 0
 
 
-def test_progress_counts_every_tick():
+def test_progress_counts_every_mission(monkeypatch):
+    monkeypatch.setattr(batch_module, "GROUP", 2)
     seen = []
-    run_batch([2.0, 3.0], 0.5, progress=seen.append, time_limit=30.0)
-    assert sum(seen) == 300
+    run_batch([2.0, 3.0, 4.0, 5.0, 6.0], 0.5, progress=seen.append, time_limit=30.0, workers=1)
+    assert sum(seen) == 5 and len(seen) >= 2
 
 
 def test_finished_missions_stop_costing_ticks():
@@ -166,7 +168,6 @@ def test_finished_missions_stop_costing_ticks():
         ({"kp": [1.0, math.nan], "kd": 0.0}, "kp must be finite"),
         ({"kp": [1.0, 2.0], "kd": [0.0, 1.0, 2.0]}, "must broadcast"),
         ({"kp": 1.0, "kd": 0.0, "max_speed": 0.0}, "max_speed must be positive"),
-        ({"kp": 1.0, "kd": 0.0, "chunk": 0}, "chunk must be"),
         ({"kp": 1.0, "kd": 0.0, "workers": 0}, "workers must be"),
         ({"kp": 1.0, "kd": 0.0, "seeds": [-1]}, "seeds must be"),
         ({"kp": 1.0, "kd": 0.0, "faults": Faults(command_latency=0.1)}, "latency"),

@@ -305,7 +305,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         )
     print(
         f"{summary['wall_time_s']:.2f} s wall, {summary['missions_per_s']:.0f} missions/s, "
-        f"{result.batch.stats['workers']} process(es)"
+        f"{result.batch.stats['workers']} thread(s)"
     )
     for path in written:
         print(f"wrote {path}")
@@ -472,7 +472,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="write the maps: .png/.pdf/.svg figure, .csv/.json/.npz data (repeatable)",
     )
     w.add_argument(
-        "--workers", type=int, default=None, help="processes (default: up to 2 for big grids)"
+        "--workers", type=int, default=None, help="threads (default: one per core)"
     )
     w.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     w.add_argument("--json", action="store_true", help="print one JSON object")

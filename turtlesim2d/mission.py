@@ -22,13 +22,14 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
 from turtlesim2d.assignment import CONTROL_RATE, SQUARE, TIME_LIMIT
 from turtlesim2d.controller import Controller, HeadingController
 from turtlesim2d.errors import InputError
-from turtlesim2d.model import NS_PER_S, Burger, Profile, get_profile
+from turtlesim2d.model import BURGER, NS_PER_S, Burger, Profile, get_profile
 from turtlesim2d.trajectory import Trajectory
 
 __all__ = [
@@ -335,6 +336,7 @@ def run_mission(
     time_limit: float = TIME_LIMIT,
     robot: Burger | None = None,
     wrap_heading: bool = True,
+    engine: Literal["auto", "compiled", "python"] = "auto",
     **profile_options: object,
 ) -> MissionResult:
     """Fly the waypoint mission on the simulated Burger.
@@ -359,6 +361,11 @@ def run_mission(
         A robot to drive instead of a new one (its profile options then apply).
     wrap_heading : bool, optional
         Wrap the heading error (default); ``False`` shows the +-pi bug (see :class:`Navigator`).
+    engine : {"auto", "compiled", "python"}, optional
+        ``"python"`` runs :class:`Navigator` on a :class:`~turtlesim2d.model.Burger`, the
+        reference; ``"compiled"`` runs :mod:`turtlesim2d.kernel`, their compiled transcription
+        (the same numbers, about 50 times faster); ``"auto"`` (default) takes the compiled one
+        unless a ``robot`` is given (a robot object runs in Python).
     **profile_options
         Profile options to change (see :func:`~turtlesim2d.model.get_profile`).
 
@@ -384,6 +391,16 @@ def run_mission(
         raise InputError(f"dt must be a positive number of seconds, not {dt!r}")
     if not (isinstance(time_limit, int | float) and math.isfinite(time_limit) and time_limit > 0):
         raise InputError(f"time_limit must be a positive number of seconds, not {time_limit!r}")
+    if engine not in ("auto", "compiled", "python"):
+        raise InputError(f"engine must be 'auto', 'compiled' or 'python', not {engine!r}")
+    if engine == "compiled" and robot is not None:
+        raise InputError("engine='compiled' builds its own robot: leave robot out")
+    if robot is None and engine != "python":
+        compiled = _run_compiled(
+            targets, gains, get_profile(profile, **profile_options), dt, time_limit, wrap_heading
+        )
+        if compiled is not None:
+            return compiled
     if robot is None:
         robot = Burger(get_profile(profile, **profile_options))
     nav = Navigator(targets, gains, wrap_heading=wrap_heading)
@@ -453,4 +470,81 @@ def run_mission(
         stopped=stopped or _at_rest(robot),
         gains=gains,
         profile=robot.profile,
+    )
+
+
+def _run_compiled(
+    targets: tuple[tuple[float, float], ...],
+    gains: Gains,
+    profile: Profile,
+    dt: float,
+    time_limit: float,
+    wrap_heading: bool,
+) -> MissionResult | None:
+    """Fly the mission with :func:`turtlesim2d.kernel.fly`; None if it stopped on bad input."""
+    from turtlesim2d import kernel
+
+    fcfg, icfg = kernel.configure(
+        profile,
+        BURGER,
+        dt=float(dt),
+        time_limit=float(time_limit),
+        align_tolerance=gains.align_tolerance,
+        stop_tolerance=gains.stop_tolerance,
+        stopped_speed=STOPPED_SPEED,
+        wrap_heading=wrap_heading,
+    )
+    size, n_ticks, _ = kernel.buffer_sizes(icfg)
+    samples = np.empty((6, size))
+    commands = np.empty((5, n_ticks))
+    M = len(targets)
+    visits = np.empty((2, M))
+    wx = np.array([t[0] for t in targets], dtype=float)
+    wy = np.array([t[1] for t in targets], dtype=float)
+    status, ns, nt, end_ns, stopped, timed_out = kernel.fly(
+        gains.kp,
+        gains.kd,
+        gains.kv,
+        gains.max_speed,
+        wx,
+        wy,
+        fcfg,
+        icfg,
+        kernel.schedule(fcfg, icfg),
+        kernel.NO_NOISE,
+        kernel.NO_DROPS,
+        samples,
+        True,
+        commands,
+        visits,
+    )
+    if status != kernel.OK:
+        return None  # the Python path raises the error
+    box = np.empty((4, -(-ns // kernel.BOX)))
+    kernel.boxes(samples, ns, box)
+    kernel.closest(samples, ns, box, wx, wy, visits)
+    t, x, y, theta, v, omega = (samples[r, :ns].copy() for r in range(6))
+    return MissionResult(
+        trajectory=Trajectory(t=t, x=x, y=y, theta=theta, v=v, omega=omega),
+        commands=CommandLog(
+            t=commands[0, :nt].copy(),
+            v=commands[1, :nt].copy(),
+            omega=commands[2, :nt].copy(),
+            heading_error=commands[3, :nt].copy(),
+            waypoint=commands[4, :nt].astype(int),
+        ),
+        visits=tuple(
+            WaypointVisit(
+                target=targets[i],
+                reached=not math.isnan(visits[0, i]),
+                time=None if math.isnan(visits[0, i]) else float(visits[0, i]),
+                distance=float(visits[1, i]),
+            )
+            for i in range(M)
+        ),
+        mission_time=end_ns / NS_PER_S,
+        timed_out=bool(timed_out),
+        stopped=bool(stopped),
+        gains=gains,
+        profile=profile,
     )

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -385,7 +384,7 @@ def sweep(
     profile : str, optional
         ``"gazebo"`` (default) or ``"burger"``.
     workers : int, optional
-        Processes (default: up to 2 for 400 missions or more, else 1).
+        Threads (default: one per core).
     progress : bool, optional
         Show a tqdm bar (default: for 1000 missions or more).
     **options
@@ -408,8 +407,6 @@ def sweep(
     kd_axis = _axis("kd", kd)
     KP, KD = np.meshgrid(kp_axis, kd_axis)
     n = KP.size
-    if workers is None:
-        workers = min(2, os.cpu_count() or 1) if n >= 400 else 1
     if progress is None:
         progress = n >= PROGRESS_FROM
     start = time.perf_counter()
