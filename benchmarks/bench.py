@@ -22,7 +22,8 @@ What each side computes
   per-mission cost against the peer's one mission. Half the gazebo grid times out at 240 s
   (2400 ticks each), so its missions are ~3 times longer than the peer's.
 * **memory**: the peak resident memory of a process that flies the gazebo grid, less that of
-  the same process flying one mission (numba allocates outside Python's tracemalloc).
+  the same process flying one mission (numba allocates outside Python's tracemalloc), and the
+  size of the batch's own arrays.
 
 Timings are the best of several runs (process CPU time for the single missions, wall time for
 the rest), all in this one process, one after the other.
@@ -177,16 +178,20 @@ def batches(n: int, peer_mission_s: float) -> dict:
     KP, KD = grid(n)
     out = {}
     for profile, workers in (("gazebo", 1), ("gazebo", 2), ("burger", 1), ("burger", 2)):
-        t0 = time.perf_counter()
-        c0 = time.process_time()
-        r = run_batch(KP, KD, profile=profile, workers=workers)
-        wall = time.perf_counter() - t0
-        cpu = time.process_time() - c0
+        walls, cpus = [], []
+        for _ in range(3):  # best of three: the machine is shared and noisy
+            t0 = time.perf_counter()
+            c0 = time.process_time()
+            r = run_batch(KP, KD, profile=profile, workers=workers)
+            walls.append(time.perf_counter() - t0)
+            cpus.append(time.process_time() - c0)
+        wall, cpu = min(walls), min(cpus)
         per_mission = wall / KP.size
         out[f"{profile}_workers{workers}"] = {
             "missions": KP.size,
             "wall_s": wall,
-            "parent_cpu_s": cpu,
+            "wall_s_all_runs": walls,
+            "process_cpu_s": cpu,
             "missions_per_s": KP.size / wall,
             "per_mission_us": per_mission * 1e6,
             "peer_per_mission_over_ours": peer_mission_s / per_mission,
@@ -195,6 +200,7 @@ def batches(n: int, peer_mission_s: float) -> dict:
             "passed": int(r.passed.sum()),
             "timed_out": int(r.timed_out.sum()),
             "workers": r.stats["workers"],
+            "state_MB": r.stats["state_bytes_estimate"] / 1e6,
         }
     return out
 
@@ -322,7 +328,7 @@ def main(argv: list[str] | None = None) -> int:
 
     b = batches(n, s["peer_python_control_s"])
     results["batch"] = b
-    print(f"\n2. The {n} x {n} (Kp, Kd) grid, run_batch (wall time)")
+    print(f"\n2. The {n} x {n} (Kp, Kd) grid, run_batch (wall time, best of 3)")
     for key, r in b.items():
         print(
             f"   {key:16s} {r['wall_s']:6.2f} s  {r['missions_per_s']:8.0f} missions/s  "
@@ -337,7 +343,8 @@ def main(argv: list[str] | None = None) -> int:
         f"\n3. Memory of the gazebo grid (max RSS of a process, one thread): "
         f"{mem['gazebo_grid_process_max_rss_MB']:.0f} MB, "
         f"{mem['gazebo_grid_extra_MB']:.1f} MB more than for one mission "
-        f"({mem['per_mission_kB']:.2f} kB a mission)"
+        f"({mem['per_mission_kB']:.2f} kB a mission); the batch's own arrays (results, "
+        f"per-thread sample buffers): {b['gazebo_workers1']['state_MB']:.1f} MB"
     )
 
     g = grade_script_in_process(3)

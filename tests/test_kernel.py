@@ -115,7 +115,7 @@ def test_sincos_is_sin_and_cos():
     rng = np.random.default_rng(6)
     memo = np.zeros(6)
     for h in np.concatenate([rng.uniform(-10, 10, 5000), rng.normal(0, 1e3, 1000)]):
-        x, y, th = kernel._arc(0.0, 0.0, h, 1.0, 0.0, 1.0, memo)
+        x, y, _ = kernel._arc(0.0, 0.0, h, 1.0, 0.0, 1.0, memo)
         assert (x, y) == (math.cos(h), math.sin(h))
 
 

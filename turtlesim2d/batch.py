@@ -65,6 +65,8 @@ __all__ = ["BatchResult", "run_batch"]
 #: Missions a call of the compiled batch flies (the progress bar moves between calls; with
 #: noise or drops, each group's random numbers are drawn before it flies).
 GROUP = 256
+#: Without random numbers the missions go in this many calls (the bar moves between them).
+_PARTS = 10
 
 
 # ---------------------------------------------------------------------------------------------
@@ -446,7 +448,7 @@ def run_batch(
     numba.set_num_threads(workers)
     try:
         # groups big enough to keep the threads busy, small enough for the bar to move
-        step = GROUP if random else max(GROUP, -(-n // 20))
+        step = GROUP if random else max(GROUP, -(-n // _PARTS))
         for a in range(0, n, step):
             b = min(n, a + step)
             if random:
@@ -511,9 +513,11 @@ def run_batch(
         "missions_per_s": n / wall if wall > 0 else math.inf,
         "mission_ticks": int(results[:, 4].sum()),
         "workers": workers,
+        # inputs and results (9 + 5 columns, 2 + 3 + 4 values a waypoint), one run's samples
+        # and boxes per running thread, one group's random numbers
         "state_bytes_estimate": int(
-            n * (5 * 8 + 5 * M * 8 + 9 * 8)
-            + workers * 64 * 3 * size * 8 // max(1, min(n, 64))
+            n * 8 * (9 + 5 + 9 * M)
+            + min(workers, n, 64) * 8 * (3 * size + 4 * (size // kernel.BOX + 1))
             + (GROUP * rows * 4 * 8 if random else 0)
         ),
     }

@@ -632,37 +632,65 @@ def boxes(samples, ns, out):
         out[3, b] = y1
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _box_gap2(box, b, vx, vy):
+    """Squared distance from (vx, vy) to block ``b``'s bounding box (0 inside it)."""
+    lx = max(max(box[0, b] - vx, vx - box[1, b]), 0.0)
+    ly = max(max(box[2, b] - vy, vy - box[3, b]), 0.0)
+    return lx * lx + ly * ly
+
+
 @njit(cache=True, error_model="numpy")
 def _scan(samples, box, start, end, vx, vy, tolerance):
     """Return the closest approach to (vx, vy) in samples [start, end) and the first hit.
 
     The hit is the first sample closer than ``tolerance`` (-1 if none); distances are the C
-    library's ``hypot``, as numpy's.
-    A block whose bounding box is farther than the best distance so far is skipped, and a
-    sample's ``hypot`` is computed only when its squared distance can beat the best: both
-    tests have a margin of 1e-6 on squares, far above their rounding (a few ulps).
+    library's ``hypot``, as numpy's. The first pass finds the least squared distance q and
+    the hit (``hypot`` only where q is within a hair of the tolerance); the second takes
+    ``hypot`` of the samples whose q is within 1e-6 of the least, the only ones that can hold
+    the least ``hypot`` (q and ``hypot`` agree to a few ulps). Blocks whose bounding box is
+    farther are skipped in both passes.
     """
-    best = math.inf
+    margin = 1.0 + 1e-6
+    near2 = tolerance * tolerance * margin
+    best_q = math.inf
     hit = -1
     s = start
     while s < end:
         b = s // BOX
         stop = min((b + 1) * BOX, end)
-        if s == b * BOX and best < math.inf:
-            lx = max(max(box[0, b] - vx, vx - box[1, b]), 0.0)
-            ly = max(max(box[2, b] - vy, vy - box[3, b]), 0.0)
-            if lx * lx + ly * ly > best * best * (1.0 + 1e-6):
+        if s == b * BOX and best_q < math.inf:
+            gap2 = _box_gap2(box, b, vx, vy)
+            if gap2 > best_q * margin and (hit >= 0 or gap2 > near2):
                 s = stop
                 continue
-        for q in range(s, stop):
-            dx = samples[1, q] - vx
-            dy = samples[2, q] - vy
-            if dx * dx + dy * dy <= best * best * (1.0 + 1e-6):
+        for q_ in range(s, stop):
+            dx = samples[1, q_] - vx
+            dy = samples[2, q_] - vy
+            q = dx * dx + dy * dy
+            if q < best_q:
+                best_q = q
+            if hit < 0 and q <= near2 and math.hypot(dx, dy) < tolerance:
+                hit = q_
+        s = stop
+    if best_q == math.inf:
+        return math.inf, hit
+    limit = best_q * margin
+    best = math.inf
+    s = start
+    while s < end:
+        b = s // BOX
+        stop = min((b + 1) * BOX, end)
+        if s == b * BOX and _box_gap2(box, b, vx, vy) > limit:
+            s = stop
+            continue
+        for q_ in range(s, stop):
+            dx = samples[1, q_] - vx
+            dy = samples[2, q_] - vy
+            if dx * dx + dy * dy <= limit:
                 d = math.hypot(dx, dy)
                 if d < best:
                     best = d
-                    if hit < 0 and d < tolerance:
-                        hit = q
         s = stop
     return best, hit
 
