@@ -113,10 +113,28 @@ def test_fast_wrap_is_wrap_angle():
 def test_sincos_is_sin_and_cos():
     # _arc takes cos and sin of the heading from one sincos call
     rng = np.random.default_rng(6)
-    memo = np.zeros(6)
     for h in np.concatenate([rng.uniform(-10, 10, 5000), rng.normal(0, 1e3, 1000)]):
-        x, y, _ = kernel._arc(0.0, 0.0, h, 1.0, 0.0, 1.0, memo)
+        x, y, _, _ = kernel._arc(0.0, 0.0, h, 1.0, 0.0, 1.0, kernel._MEMO0)
         assert (x, y) == (math.cos(h), math.sin(h))
+
+
+def test_arc_short_cuts_are_arc_step():
+    # the memo carried from arc to arc (repeated half-angles and headings) and the turn in
+    # place (v == 0) give arc_step's bits
+    from turtlesim2d.model import arc_step
+
+    rng = np.random.default_rng(7)
+    memo = kernel._MEMO0
+    pose = ref = (0.0, 0.0, 0.0)
+    speeds = [0.0, 0.0, 0.22, -0.1, 1e-9]
+    rates = [0.0, 1.5, -2.84, 1e-6, 0.3]
+    for _ in range(6000):
+        v = speeds[rng.integers(len(speeds))] if rng.random() < 0.8 else rng.normal(0, 0.2)
+        w = rates[rng.integers(len(rates))] if rng.random() < 0.8 else rng.normal(0, 2.0)
+        dt = [0.001, 0.033, 0.034][rng.integers(3)]
+        *pose, memo = kernel._arc(*pose, v, w, dt, memo)
+        ref = arc_step(*ref, v, w, dt)
+        assert tuple(pose) == ref
 
 
 def test_schedule_is_the_robots_update_clock():

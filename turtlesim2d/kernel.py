@@ -36,6 +36,7 @@ import math
 import llvmlite.ir as ir
 import numpy as np
 from numba import njit, prange, types
+from numba.core import cgutils
 from numba.extending import intrinsic
 
 __all__ = [
@@ -60,10 +61,6 @@ _DBL_MIN = 2.2250738585072014e-308
 OK, BAD_COMMAND, BAD_ANGLE = 0, 1, 2
 
 _c_remainder = types.ExternalFunction("remainder", types.float64(types.float64, types.float64))
-_F64_POINTER = types.CPointer(types.float64)
-_c_sincos = types.ExternalFunction(
-    "sincos", types.void(types.float64, _F64_POINTER, _F64_POINTER)
-)
 
 
 @intrinsic
@@ -76,6 +73,29 @@ def _fma(typingctx, x, y, z):
         fnty = ir.FunctionType(double, [double, double, double])
         fn = builder.module.declare_intrinsic("llvm.fma", [double], fnty)
         return builder.call(fn, args)
+
+    return sig, codegen
+
+
+@intrinsic
+def _sincos(typingctx, x):
+    """``(sin(x), cos(x))`` from the C library's ``sincos``, its results in registers.
+
+    (Through two stack slots of the caller's frame: an ExternalFunction with pointers into a
+    numpy array would make a view, and with it reference counting, at every call.)
+    """
+    sig = types.UniTuple(types.float64, 2)(types.float64)
+
+    def codegen(context, builder, signature, args):
+        double = ir.DoubleType()
+        fnty = ir.FunctionType(ir.VoidType(), [double, double.as_pointer(), double.as_pointer()])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "sincos")
+        s = cgutils.alloca_once(builder, double)
+        c = cgutils.alloca_once(builder, double)
+        builder.call(fn, [args[0], s, c])
+        return context.make_tuple(
+            builder, signature.return_type, [builder.load(s), builder.load(c)]
+        )
 
     return sig, codegen
 
@@ -192,6 +212,12 @@ def py_hypot(x: float, y: float) -> float:
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _same(a: float, b: float) -> bool:
+    """Whether ``a`` and ``b`` are the same number, the sign of zero included (NaN: never)."""
+    return a == b and math.copysign(1.0, a) == math.copysign(1.0, b)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _wrap(a: float) -> float:
     """``angles.wrap_angle`` for a finite angle: ``remainder(a, 2 pi)``, into [-pi, pi).
 
@@ -209,43 +235,61 @@ def _wrap(a: float) -> float:
     return r - _TWO_PI if r >= _PI else r
 
 
+#: The arcs' memo at the start of a run: two (half-angle, sinc) pairs, and the heading of the
+#: last ``sincos`` with its sine and cosine (NaN: none yet).
+_MEMO0 = (math.nan, 0.0, math.nan, 0.0, math.nan, 0.0, 0.0)
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def _arc(x, y, th, v, omega, dt, memo):
-    """``model.arc_step``, operation for operation.
+    """``model.arc_step``, value for value; returns the pose and the new memo.
 
-    ``memo`` holds the last two (half-angle, sinc) pairs: the same half-angle gives the same
-    sinc, so it is looked up instead of computed again (a turn at a steady rate repeats it).
+    Three short cuts, each giving the reference's bits:
+
+    * a turn in place (``v == 0``, a third of all arcs) moves neither x nor y, since
+      ``x + 0.0 * cos(...)`` is ``x`` for a finite cosine and a position that is never -0.0
+      (it starts at +0.0, and a sum is -0.0 only when both terms are);
+    * ``memo`` (a tuple, so that no array is reference-counted at every call) holds the last
+      two (half-angle, sinc) pairs, as the same half-angle gives the same sinc (a turn at a
+      steady rate repeats it),
+    * and the heading of the last ``sincos`` with its results, reused for the same heading (a
+      straight line keeps it).
     """
+    h0, s0, h1, s1, hd, sn, cs = memo
     half = 0.5 * omega * dt
+    if v == 0.0:
+        return x, y, th + 2.0 * half, memo
     if abs(half) < 1e-4:
         sinc = 1.0 - half * half / 6.0
-    elif half == memo[0]:
-        sinc = memo[1]
-    elif half == memo[2]:
-        sinc = memo[3]
+    elif half == h0:
+        sinc = s0
+    elif half == h1:
+        sinc = s1
     else:
         sinc = math.sin(half) / half
-        memo[2] = memo[0]
-        memo[3] = memo[1]
-        memo[0] = half
-        memo[1] = sinc
+        h1 = h0
+        s1 = s0
+        h0 = half
+        s0 = sinc
     chord = v * dt * sinc
     heading = th + half
-    # sincos gives what cos and sin give (the C library shares their code; tested)
-    _c_sincos(heading, memo[4:5].ctypes, memo[5:6].ctypes)
-    return x + chord * memo[5], y + chord * memo[4], th + 2.0 * half
+    # sincos gives what sin and cos give (the C library shares their code; tested)
+    if heading != hd:
+        sn, cs = _sincos(heading)
+        hd = heading
+    return x + chord * cs, y + chord * sn, th + 2.0 * half, (h0, s0, h1, s1, hd, sn, cs)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _move(x, y, th, g0, g1, j0, j1, dt, sep, traction, limit, memo):
-    """``Burger._move`` for a step of ``dt`` s > 0: returns the new pose and ground speeds."""
+    """``Burger._move`` for a step of ``dt`` s > 0: the new pose, ground speeds and memo."""
     if not traction:
         g0 = j0
         g1 = j1
         v = 0.5 * (g0 + g1)
         omega = (g1 - g0) / sep
-        x, y, th = _arc(x, y, th, v, omega, dt, memo)
-        return x, y, th, g0, g1
+        x, y, th, memo = _arc(x, y, th, v, omega, dt, memo)
+        return x, y, th, g0, g1, memo
     if j0 == g0 and j1 == g1:  # no wheel slips: the model's first two pieces are empty
         n0 = g0 + 0.0
         n1 = g1 + 0.0
@@ -253,8 +297,8 @@ def _move(x, y, th, g0, g1, j0, j1, dt, sep, traction, limit, memo):
         m1 = 0.5 * (g1 + n1)
         v = 0.5 * (m0 + m1)
         omega = (m1 - m0) / sep
-        x, y, th = _arc(x, y, th, v, omega, dt, memo)
-        return x, y, th, n0, n1
+        x, y, th, memo = _arc(x, y, th, v, omega, dt, memo)
+        return x, y, th, n0, n1, memo
     t0 = abs(j0 - g0) / limit
     if dt < t0:
         t0 = dt
@@ -286,23 +330,22 @@ def _move(x, y, th, g0, g1, j0, j1, dt, sep, traction, limit, memo):
         m1 = 0.5 * (g1 + n1)
         v = 0.5 * (m0 + m1)
         omega = (m1 - m0) / sep
-        x, y, th = _arc(x, y, th, v, omega, piece, memo)
+        x, y, th, memo = _arc(x, y, th, v, omega, piece, memo)
         g0 = n0
         g1 = n1
         elapsed = end
-    return x, y, th, g0, g1
+    return x, y, th, g0, g1, memo
 
 
 @njit(cache=True, error_model="numpy")
-def _move_faulty(x, y, th, g0, g1, j0, j1, start_ns, dt_ns, fcfg, icfg, memo):
-    """``FaultyBurger._move_faulty``: the wheel scale and the slip episode, then ``_move``."""
-    sep = fcfg[F_SEP]
-    traction = icfg[I_HAS_TRACTION] != 0
-    limit = fcfg[F_TRACTION]
+def _move_faulty(x, y, th, g0, g1, j0, j1, start_ns, dt_ns, cut, memo):
+    """``FaultyBurger._move_faulty``: the wheel scale and the slip episode, then ``_move``.
+
+    ``cut`` is ``(separation, traction, traction limit, episode, episode start (ns), episode
+    end (ns), scale0, scale1, episode scale0, episode scale1)``.
+    """
+    sep, traction, limit, ep, es, ee, c0, c1, e0, e1 = cut
     end = start_ns + dt_ns
-    ep = icfg[I_EPISODE] != 0
-    es = icfg[I_EP_START]
-    ee = icfg[I_EP_END]
     a = start_ns
     for k in range(3):
         # the cuts: start, the episode's ends strictly inside, end
@@ -314,17 +357,17 @@ def _move_faulty(x, y, th, g0, g1, j0, j1, start_ns, dt_ns, fcfg, icfg, memo):
             b = end
         if b < 0:
             continue
-        s0 = fcfg[F_SCALE0]
-        s1 = fcfg[F_SCALE1]
+        s0 = c0
+        s1 = c1
         if ep and es <= a < ee:
-            s0 = s0 * fcfg[F_EP_SCALE0]
-            s1 = s1 * fcfg[F_EP_SCALE1]
+            s0 = s0 * e0
+            s1 = s1 * e1
         dt = (b - a) / NS
-        x, y, th, g0, g1 = _move(
+        x, y, th, g0, g1, memo = _move(
             x, y, th, g0, g1, j0 * s0, j1 * s1, dt, sep, traction, limit, memo
         )
         a = b
-    return x, y, th, g0, g1
+    return x, y, th, g0, g1, memo
 
 
 @njit(cache=True, error_model="numpy")
@@ -384,7 +427,19 @@ def fly(kp, kd, kv, vmax, wx, wy, fcfg, icfg, clock, noise, drop, samples, full,
     stopped_speed = fcfg[F_STOPPED_SPEED]
     align = fcfg[F_ALIGN]
     stop_tolerance = fcfg[F_STOP]
-    memo = np.zeros(6)  # _arc's (half, sinc) pairs and sincos' results
+    memo = _MEMO0
+    cut = (  # _move_faulty's wheels, wheel scale and slip episode
+        sep,
+        traction,
+        limit,
+        icfg[I_EPISODE] != 0,
+        icfg[I_EP_START],
+        icfg[I_EP_END],
+        fcfg[F_SCALE0],
+        fcfg[F_SCALE1],
+        fcfg[F_EP_SCALE0],
+        fcfg[F_EP_SCALE1],
+    )
     for k in range(M):
         visits[0, k] = math.nan
         visits[1, k] = math.inf
@@ -431,6 +486,8 @@ def fly(kp, kd, kv, vmax, wx, wy, fcfg, icfg, clock, noise, drop, samples, full,
     e_prev = 0.0
     d_prev = 0.0  # the distance controller's previous error
     heading_error = 0.0
+    hyp_dx = hyp_dy = hyp_dist = math.nan  # the last distance and its legs
+    atan_dx = atan_dy = atan_desired = math.nan  # the last bearing and its legs
     stopped = False
     tick = 0
     nt = 0
@@ -467,14 +524,24 @@ def fly(kp, kd, kv, vmax, wx, wy, fcfg, icfg, clock, noise, drop, samples, full,
             ty = wy[index]
             dx = tx - ox
             dy = ty - oy
-            dist = py_hypot(dx, dy)
+            # a turn in place sees the same position tick after tick: the same legs give
+            # the same distance and bearing (atan2 tells -0.0 from 0.0; hypot does not)
+            if dx != hyp_dx or dy != hyp_dy:
+                hyp_dist = py_hypot(dx, dy)
+                hyp_dx = dx
+                hyp_dy = dy
+            dist = hyp_dist
             if phase == 1 and dist < stop_tolerance:
                 index += 1
                 phase = 2 if index == M else 0
                 first = True
                 heading_error = 0.0
             else:
-                desired = math.atan2(dy, dx)
+                if not (_same(dx, atan_dx) and _same(dy, atan_dy)):
+                    atan_desired = math.atan2(dy, dx)
+                    atan_dx = dx
+                    atan_dy = dy
+                desired = atan_desired
                 if first:
                     set_point = desired
                     e_prev = 0.0
@@ -523,11 +590,11 @@ def fly(kp, kd, kv, vmax, wx, wy, fcfg, icfg, clock, noise, drop, samples, full,
         while e < n_events and ev_ns[e] <= t_ns:
             now = ev_ns[e]
             if slip:
-                x, y, th, g0, g1 = _move_faulty(
-                    x, y, th, g0, g1, j0, j1, time_ns, now - time_ns, fcfg, icfg, memo
+                x, y, th, g0, g1, memo = _move_faulty(
+                    x, y, th, g0, g1, j0, j1, time_ns, now - time_ns, cut, memo
                 )
             else:
-                x, y, th, g0, g1 = _move(
+                x, y, th, g0, g1, memo = _move(
                     x, y, th, g0, g1, j0, j1, ev_dt[e], sep, traction, limit, memo
                 )
             time_ns = now
@@ -677,6 +744,7 @@ def _scan(samples, box, start, end, vx, vy, tolerance):
         return math.inf, hit
     limit = best_q * margin
     best = math.inf
+    last_dx = last_dy = math.nan
     s = start
     while s < end:
         b = s // BOX
@@ -687,7 +755,10 @@ def _scan(samples, box, start, end, vx, vy, tolerance):
         for q_ in range(s, stop):
             dx = samples[1, q_] - vx
             dy = samples[2, q_] - vy
-            if dx * dx + dy * dy <= limit:
+            if dx * dx + dy * dy <= limit and (dx != last_dx or dy != last_dy):
+                # (a robot turning in place repeats its position: its hypot is known)
+                last_dx = dx
+                last_dy = dy
                 d = math.hypot(dx, dy)
                 if d < best:
                     best = d
