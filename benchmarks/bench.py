@@ -20,7 +20,8 @@ What each side computes
 * **batch**: ``run_batch`` over the 100 x 100 (Kp, Kd) grid the sweep uses by default
   (Kp 0.5..20, Kd -2..8), gazebo and burger profiles, on 1 and 2 threads, as missions/s and
   per-mission cost against the peer's one mission. Half the gazebo grid times out at 240 s
-  (2400 ticks each), so its missions are ~3 times longer than the peer's.
+  (2400 ticks each), so its missions are ~3 times longer than the peer's; hence also the
+  peer's mean cost over missions drawn at random from the grid (each for its own length).
 * **memory**: the peak resident memory of a process that flies the gazebo grid, less that of
   the same process flying one mission (numba allocates outside Python's tracemalloc), and the
   size of the batch's own arrays.
@@ -32,6 +33,7 @@ the rest), all in this one process, one after the other.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -205,6 +207,34 @@ def batches(n: int, peer_mission_s: float) -> dict:
     return out
 
 
+def peer_on_grid(n: int, sample: int, seed: int = 0) -> dict:
+    """The peer's mean cost over ``sample`` missions drawn from the grid (CPU time).
+
+    Each drawn (Kp, Kd) runs through ``input_output_response`` for its own mission's length
+    (the like-for-like loop's ticks to the stop, 2400 for a time-out), as the single-mission
+    comparison does for the default gains.
+    """
+    KP, KD = grid(n)
+    rng = np.random.default_rng(seed)
+    picks = rng.choice(KP.size, size=min(sample, KP.size), replace=False)
+    total, steps, timeouts = 0.0, 0, 0
+    for i in picks:
+        g = dataclasses.replace(GAINS, kp=float(KP.flat[i]), kd=float(KD.flat[i]))
+        k = len(kit_unicycle(g))
+        system = peer_system(g)
+        t0 = time.process_time()
+        peer_mission(system, k)
+        total += time.process_time() - t0
+        steps += k
+        timeouts += k >= 2400
+    return {
+        "sampled_missions": int(picks.size),
+        "mean_steps": steps / picks.size,
+        "timed_out_share": timeouts / picks.size,
+        "peer_per_mission_s": total / picks.size,
+    }
+
+
 _MEMORY_PROBE = """
 import resource, sys
 import numpy as np
@@ -271,6 +301,34 @@ def notebook_suite() -> dict:
 # -- report ---------------------------------------------------------------------------------
 
 
+def against_goals(s: dict, b: dict, n: int) -> dict:
+    """The issue's three speed goals, each with its measured figure and whether it is met."""
+    two = b["gazebo_workers2"]
+    ratio = s["default_gazebo_ratio"]
+    share = two["peer_per_mission_over_ours"]
+    lines = [
+        f"one mission >= 10x the peer: {ratio:.1f}x (default gazebo run_mission) -> "
+        + ("met" if ratio >= 10 else "missed"),
+        f"per-mission cost on 2 threads <= 1/500 of the peer's: 1/{share:.0f} of its one "
+        f"mission, 1/{two['peer_on_grid_per_mission_over_ours']:.0f} of its grid mission -> "
+        + ("met" if share >= 500 else "missed")
+        + f" (1/500 of this peer's one mission is "
+        f"{s['peer_python_control_s'] / 500 * 1e6:.0f} us)",
+    ]
+    if n == 100:
+        lines.append(
+            f"100 x 100 grid about 1.5 s on 2 threads: {two['wall_s']:.2f} s best of 3 "
+            f"(runs {', '.join(f'{t:.2f}' for t in two['wall_s_all_runs'])}) -> "
+            + ("met" if two["wall_s"] <= 1.5 else "missed")
+        )
+    return {
+        "single_ratio": ratio,
+        "grid_share_of_peer": 1.0 / share,
+        "grid_wall_s_2_threads": two["wall_s"] if n == 100 else None,
+        "lines": lines,
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="a 30 x 30 grid, fewer repeats")
@@ -328,14 +386,26 @@ def main(argv: list[str] | None = None) -> int:
 
     b = batches(n, s["peer_python_control_s"])
     results["batch"] = b
+    pg = peer_on_grid(n, 12 if args.quick else 40)
+    results["peer_on_grid"] = pg
+    for r in b.values():
+        r["peer_on_grid_per_mission_over_ours"] = pg["peer_per_mission_s"] / (
+            r["per_mission_us"] * 1e-6
+        )
     print(f"\n2. The {n} x {n} (Kp, Kd) grid, run_batch (wall time, best of 3)")
     for key, r in b.items():
         print(
             f"   {key:16s} {r['wall_s']:6.2f} s  {r['missions_per_s']:8.0f} missions/s  "
             f"{r['per_mission_us']:7.1f} us a mission = 1/{r['peer_per_mission_over_ours']:.0f}"
-            f" of the peer's; {r['core_ns_per_mission_tick']:.0f} core-ns a mission-tick; "
+            f" of the peer's one mission, 1/{r['peer_on_grid_per_mission_over_ours']:.0f} of its"
+            f" grid mission; {r['core_ns_per_mission_tick']:.0f} core-ns a mission-tick; "
             f"{r['passed']} pass, {r['timed_out']} time out"
         )
+    print(
+        f"   (the peer on {pg['sampled_missions']} missions drawn from the grid: "
+        f"{pg['peer_per_mission_s'] * 1e3:.1f} ms a mission, {pg['mean_steps']:.0f} steps on "
+        f"average, {pg['timed_out_share']:.0%} time out on its ideal unicycle)"
+    )
 
     mem = batch_memory(n)
     results["memory"] = mem
@@ -368,6 +438,12 @@ def main(argv: list[str] | None = None) -> int:
             f"`{nb['command']}`): {nb['wall_s']:.1f} s wall, exit {nb['returncode']}: "
             f"{nb['summary']}"
         )
+
+    goals = against_goals(s, b, n)
+    results["goals"] = goals
+    print("\n6. Against the goals of issue 5")
+    for line in goals["lines"]:
+        print(f"   {line}")
 
     results["machine"]["load_average_end"] = os.getloadavg()
     out = Path(args.output)
