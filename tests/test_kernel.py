@@ -85,6 +85,9 @@ def test_auto_engine_is_compiled_and_a_robot_runs_in_python():
 
 def test_py_hypot_is_cpythons_hypot():
     rng = np.random.default_rng(3)
+    tiny, big = 2.0**-1022, 2.0**1022
+    edges = [tiny, math.nextafter(tiny, 0.0), math.nextafter(tiny, 1.0), big]
+    edges += [math.nextafter(big, 0.0), math.nextafter(big, math.inf), 2.0**1023, 1.7e308]
     legs = np.concatenate(
         [
             rng.uniform(-5.0, 5.0, (20000, 2)),
@@ -92,6 +95,9 @@ def test_py_hypot_is_cpythons_hypot():
             np.exp(rng.uniform(-700.0, 700.0, (5000, 2))) * rng.choice([-1.0, 1.0], (5000, 2)),
             [[0.0, 0.0], [-0.0, 3.0], [5e-324, 5e-324], [1e-310, 3e-310], [1e308, 1e308]],
             [[math.inf, math.nan], [math.nan, 1.0], [-math.inf, 2.0]],
+            # the ends of the exponent read off the bits (normal numbers below 2**1022)
+            # and just past them
+            [[v, w] for v in edges for w in (0.0, v, 0.5 * v, 1.0)],
         ]
     )
     for x, y in legs:

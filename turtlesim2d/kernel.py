@@ -100,6 +100,28 @@ def _sincos(typingctx, x):
     return sig, codegen
 
 
+@intrinsic
+def _bits(typingctx, x):
+    """Return the IEEE 754 bits of a float64, as an int64."""
+    sig = types.int64(types.float64)
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+
+    return sig, codegen
+
+
+@intrinsic
+def _from_bits(typingctx, i):
+    """Return the float64 whose IEEE 754 bits are the int64 ``i``."""
+    sig = types.float64(types.int64)
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+
+    return sig, codegen
+
+
 # Integer configuration (icfg) and float configuration (fcfg) slots.
 (
     I_CLAMP,
@@ -181,15 +203,21 @@ def py_hypot(x: float, y: float) -> float:
         return math.nan
     if mx == 0.0:
         return mx
-    e = math.frexp(mx)[1]
     outer = 1.0
-    if e < -1023:  # subnormal legs: scale to normal numbers first
-        x /= _DBL_MIN
-        y /= _DBL_MIN
-        mx /= _DBL_MIN
-        outer = _DBL_MIN
+    biased = (_bits(mx) >> 52) & 0x7FF
+    if 1 <= biased <= 2044:  # scale = 2**-e is a normal number
+        # frexp's exponent and ldexp(1, -e), read off and written into the bits (exact)
+        e = biased - 1022
+        scale = _from_bits((1023 - e) << 52)
+    else:
         e = math.frexp(mx)[1]
-    scale = math.ldexp(1.0, -e)
+        if e < -1023:  # subnormal legs: scale to normal numbers first
+            x /= _DBL_MIN
+            y /= _DBL_MIN
+            mx /= _DBL_MIN
+            outer = _DBL_MIN
+            e = math.frexp(mx)[1]
+        scale = math.ldexp(1.0, -e)
     csum = 1.0
     frac1 = 0.0
     frac2 = 0.0
