@@ -366,13 +366,13 @@ def _move(x, y, th, g0, g1, j0, j1, dt, sep, traction, limit, memo):
 
 
 @njit(cache=True, error_model="numpy")
-def _move_faulty(x, y, th, g0, g1, j0, j1, start_ns, dt_ns, cut, memo):
+def _move_faulty(x, y, th, g0, g1, j0, j1, start_ns, dt_ns, fault, memo):
     """``FaultyBurger._move_faulty``: the wheel scale and the slip episode, then ``_move``.
 
-    ``cut`` is ``(separation, traction, traction limit, episode, episode start (ns), episode
+    ``fault`` is ``(separation, traction, traction limit, episode, episode start (ns), episode
     end (ns), scale0, scale1, episode scale0, episode scale1)``.
     """
-    sep, traction, limit, ep, es, ee, c0, c1, e0, e1 = cut
+    sep, traction, limit, ep, es, ee, c0, c1, e0, e1 = fault
     end = start_ns + dt_ns
     a = start_ns
     for k in range(3):
@@ -456,7 +456,7 @@ def fly(kp, kd, kv, vmax, wx, wy, fcfg, icfg, clock, noise, drop, samples, full,
     align = fcfg[F_ALIGN]
     stop_tolerance = fcfg[F_STOP]
     memo = _MEMO0
-    cut = (  # _move_faulty's wheels, wheel scale and slip episode
+    fault = (  # _move_faulty's wheels, wheel scale and slip episode
         sep,
         traction,
         limit,
@@ -619,7 +619,7 @@ def fly(kp, kd, kv, vmax, wx, wy, fcfg, icfg, clock, noise, drop, samples, full,
             now = ev_ns[e]
             if slip:
                 x, y, th, g0, g1, memo = _move_faulty(
-                    x, y, th, g0, g1, j0, j1, time_ns, now - time_ns, cut, memo
+                    x, y, th, g0, g1, j0, j1, time_ns, now - time_ns, fault, memo
                 )
             else:
                 x, y, th, g0, g1, memo = _move(
