@@ -72,6 +72,24 @@ def best(fn, repeat: int, clock=time.process_time):
     return min(times), result
 
 
+def interleaved(fns: dict, rounds: int, calls: int = 5, clock=time.process_time) -> dict:
+    """Return {name: (best time a call, last result)}, the functions taking turns.
+
+    Each round times ``calls`` calls of each function in a row (warm, as ``timeit`` does) and
+    the functions take turns round after round, so that a slow spell of the shared machine
+    falls on every side alike and the ratios between them hold.
+    """
+    times: dict = {k: [] for k in fns}
+    results: dict = {}
+    for _ in range(rounds):
+        for name, fn in fns.items():
+            t0 = clock()
+            for _ in range(calls):
+                results[name] = fn()
+            times[name].append((clock() - t0) / calls)
+    return {k: (min(v), results[k]) for k, v in times.items()}
+
+
 def wrap(a: float) -> float:  # the peer's own wrap (the kit uses turtlesim2d.wrap_angle)
     r = math.remainder(a, TWO_PI)
     return r - TWO_PI if r >= math.pi else r
@@ -137,15 +155,22 @@ def peer_mission(system, steps: int):
 
 
 def single_missions(repeat: int) -> dict:
-    kit_time, poses = best(kit_unicycle, repeat)
-    steps = len(poses)
+    steps = len(kit_unicycle())
     system = peer_system()
-    peer_time, response = best(lambda: peer_mission(system, steps), repeat)
+    run_mission()  # compile (or load numba's cache) before timing
+    timed = interleaved(
+        {
+            "peer": lambda: peer_mission(system, steps),
+            "kit": kit_unicycle,
+            "gazebo": run_mission,
+            "burger": lambda: run_mission(profile="burger"),
+        },
+        repeat,
+    )
+    (peer_time, response), (kit_time, poses) = timed["peer"], timed["kit"]
+    (gz_time, gz), (bg_time, bg) = timed["gazebo"], timed["burger"]
     peer_poses = response.states[:3, 1:].T
     agree = float(np.max(np.abs(peer_poses - poses)))
-    run_mission()  # compile (or load numba's cache) before timing
-    gz_time, gz = best(lambda: run_mission(), repeat)
-    bg_time, bg = best(lambda: run_mission(profile="burger"), repeat)
     gz_py_time, gz_py = best(lambda: run_mission(engine="python"), max(2, repeat // 2))
     bg_py_time, _ = best(lambda: run_mission(engine="python", profile="burger"), 2)
     same = bool(np.array_equal(gz.trajectory.x, gz_py.trajectory.x)) and bool(
@@ -356,7 +381,10 @@ def main(argv: list[str] | None = None) -> int:
 
     s = single_missions(repeat)
     results["single_mission"] = s
-    print(f"\n1. One square mission (best of {repeat}, CPU time)")
+    print(
+        f"\n1. One square mission (CPU time a call, best of {repeat} rounds of 5 calls; the four"
+        " take turns)"
+    )
     print(
         f"   peer: python-control nlsys(dt=0.1) + input_output_response, "
         f"{s['mission_steps_10hz']} steps: {s['peer_python_control_s'] * 1e3:8.2f} ms "
