@@ -24,6 +24,11 @@ numpy does. numba compiles without fast-math, so nothing is reordered or fused. 
 the two paths value for value on random gains, both profiles, every wheel rule and faults
 (``tests/test_kernel.py``).
 
+What the kernel leaves out is only work whose result it already has: a turn in place leaves x
+and y as they are (no sine, no cosine), and a repeated argument (the same half-angle, heading,
+or legs to the waypoint) gives the value computed last time; the grader's scans compare squared
+distances first and skip blocks of samples whose bounding box is farther.
+
 Compiled once per machine into numba's cache (``__pycache__``); the first call of a fresh
 install takes a few seconds.
 """
