@@ -83,6 +83,15 @@ def test_bad_input_exits_2_without_traceback(capsys, argv, message):
     assert "Traceback" not in err
 
 
+def test_outputs_that_cannot_be_written_exit_2_without_traceback(capsys, tmp_path):
+    (tmp_path / "taken").write_text("a file, not a folder")
+    code, _, err = run_cli(capsys, "mission", "--plot", str(tmp_path / "taken" / "t.png"))
+    assert code == 2 and "--plot" in err and "cannot make the folder" in err
+    (tmp_path / "t.csv").mkdir()  # a folder where the file should go
+    code, _, err = run_cli(capsys, "mission", "-o", str(tmp_path / "t.csv"))
+    assert code == 2 and "t.csv" in err and "Traceback" not in err
+
+
 def test_grade_names_the_bad_line(capsys, tmp_path):
     bad = tmp_path / "bad.csv"
     bad.write_text("0.0,0.0\n1.0,nan\n")

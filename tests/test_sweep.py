@@ -99,3 +99,26 @@ def test_cli_sweep_bad_input_exits_2(argv, message, capsys):
     assert main(["sweep", "--kd", "0", "1", "1", "--kp", "1", "2", "1", *argv]) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
+
+
+def test_cli_sweep_checks_its_output_folder_before_the_grid(tmp_path, capsys, monkeypatch):
+    # a folder that cannot be made (a file stands in its place) fails at once, before any
+    # mission is flown, naming the option and the folder
+    import turtlesim2d.sweep as sweep_module
+
+    (tmp_path / "taken").write_text("a file, not a folder")
+    flown = []
+    monkeypatch.setattr(sweep_module, "run_batch", lambda *a, **k: flown.append(1))
+    out = tmp_path / "taken" / "maps.csv"
+    assert main(["sweep", "--kd", "0", "1", "1", "--kp", "1", "2", "1", "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "-o " in err and "cannot make the folder" in err and "Traceback" not in err
+    assert flown == []
+
+
+def test_cli_sweep_unwritable_file_exits_2_without_traceback(tmp_path, capsys):
+    (tmp_path / "maps.csv").mkdir()  # a folder where the file should go
+    argv = ["sweep", "--kd", "0", "1", "1", "--kp", "1", "2", "1", "--profile", "burger"]
+    assert main([*argv, "-o", str(tmp_path / "maps.csv")]) == 2
+    err = capsys.readouterr().err
+    assert "maps.csv" in err and "Traceback" not in err

@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -63,6 +64,31 @@ def _waypoints(text: str) -> tuple[tuple[float, float], ...]:
     return tuple(out)
 
 
+def _output_folder(option: str, path: str | Path) -> Path:
+    """Make the folder of an output file, before any work whose result it will hold.
+
+    Raises
+    ------
+    InputError
+        When the folder cannot be made or written to, naming the option and the reason.
+    """
+    out = Path(path)
+    folder = out.parent
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(
+            f"{option} {out}: cannot make the folder {folder} ({exc.strerror or exc}); "
+            "give a path in a folder you can write to"
+        ) from None
+    if not os.access(folder, os.W_OK):
+        raise InputError(
+            f"{option} {out}: the folder {folder} is not writable; "
+            "give a path in a folder you can write to"
+        )
+    return out
+
+
 def _print_json(data: dict) -> None:
     json.dump(data, sys.stdout, indent=2, allow_nan=False)
     sys.stdout.write("\n")
@@ -73,6 +99,10 @@ def _cmd_mission(args: argparse.Namespace) -> int:
     from turtlesim2d.mission import run_mission
     from turtlesim2d.trajectory import save_csv
 
+    if args.output:
+        _output_folder("-o", args.output)
+    if args.plot:
+        _output_folder("--plot", args.plot)
     result = run_mission(
         args.waypoints or SQUARE,
         kp=args.kp,
@@ -85,7 +115,6 @@ def _cmd_mission(args: argparse.Namespace) -> int:
     grade = result.grade()
     written = []
     if args.output:
-        Path(args.output).parent.mkdir(parents=True, exist_ok=True)
         if args.columns == "sparse":  # what the template's odom_callback logs
             written.append(save_csv(args.output, result.trajectory.sparse(100), columns="xy"))
         else:
@@ -266,6 +295,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             raise InputError(
                 f"-o {out}: the file must end in {', '.join(DATA_SUFFIXES + FIGURE_SUFFIXES)}"
             )
+        _output_folder("-o", out)  # before the grid, whose maps it is to hold
     if any(o.suffix.lower() in FIGURE_SUFFIXES for o in outputs):
         import matplotlib
 
@@ -507,3 +537,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # e.g. `turtlesim2d mission --json | head`
         sys.stderr.close()
         return 0
+    except OSError as exc:  # a file that cannot be read or written, found late
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(
+            f"turtlesim2d {args.command}: error: {where}{exc.strerror or exc} "
+            "(check the path, and that its folder exists and you may write there)",
+            file=sys.stderr,
+        )
+        return EXIT_BAD_INPUT
