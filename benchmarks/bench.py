@@ -64,12 +64,7 @@ GAINS = DEFAULT_GAINS
 
 def best(fn, repeat: int, clock=time.process_time):
     """Return (best time, last result) of ``repeat`` calls."""
-    times, result = [], None
-    for _ in range(repeat):
-        t0 = clock()
-        result = fn()
-        times.append(clock() - t0)
-    return min(times), result
+    return interleaved({"fn": fn}, repeat, calls=1, clock=clock)["fn"]
 
 
 def interleaved(fns: dict, rounds: int, calls: int = 5, clock=time.process_time) -> dict:

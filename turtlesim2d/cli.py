@@ -181,7 +181,6 @@ def _save_plot(result, path: str, grade) -> Path:
     out = Path(path)
     if out.suffix.lower() not in {".png", ".pdf", ".svg"}:
         raise InputError(f"--plot {path}: the file must end in .png, .pdf or .svg")
-    out.parent.mkdir(parents=True, exist_ok=True)
     fig, ax = plt.subplots(figsize=(6, 6))
     g = result.gains
     plot_trajectory(
