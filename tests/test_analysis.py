@@ -17,7 +17,9 @@ from matplotlib.path import Path
 from turtlesim2d import analysis as an
 from turtlesim2d.errors import InputError
 
-T = an.SAMPLE_TIME
+from seed_numbers import CONTROL_RATE
+
+T = 1 / CONTROL_RATE  # the seed's rospy.Rate(10)
 
 
 @pytest.fixture(autouse=True)
@@ -27,12 +29,12 @@ def _close_figures():
 
 
 def test_sample_time_is_the_seeds_10_hz():
-    assert T == pytest.approx(0.1)
+    assert an.SAMPLE_TIME == pytest.approx(T)
 
 
 def test_plant_and_controller_are_the_seeds():
     p = an.plant()
-    assert p.dt == pytest.approx(0.1)
+    assert p.dt == pytest.approx(T)
     np.testing.assert_allclose(p.num[0][0], [0.1])
     np.testing.assert_allclose(p.den[0][0], [1.0, -1.0])
     c = an.pd_controller(8, 2)

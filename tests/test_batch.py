@@ -12,6 +12,8 @@ from turtlesim2d.errors import InputError
 from turtlesim2d.faults import Faults, FaultyBurger, SlipEpisode
 from turtlesim2d.mission import run_mission
 
+from seed_numbers import POINTS_AUTOGRADED, TOLERANCE
+
 #: Gain sets known to time out without being chaotic (they settle into a stuck turn).
 STUCK = [(8.5, 0.0), (10.0, -1.0), (12.0, 2.0)]
 
@@ -139,8 +141,8 @@ def test_broadcasting_and_result_helpers():
     assert len(batch) == 4
     np.testing.assert_array_equal(batch.kp, [2.0, 2.0, 25.0, 25.0])
     np.testing.assert_array_equal(batch.kd, [0.0, 1.0, 0.0, 1.0])
-    assert batch.passed.all() and (batch.score == batch.max_score).all()
-    assert (batch.worst_error < 0.1).all()
+    assert batch.passed.all() and (batch.score == POINTS_AUTOGRADED).all()
+    assert (batch.worst_error < TOLERANCE).all()
     row = batch.row(2)
     json.dumps(row, allow_nan=False)
     assert row["kp"] == 25.0 and row["vertices_reached"] == 4 and len(row["visits"]) == 4

@@ -10,7 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from turtlesim2d.assignment import (
+from turtlesim2d.errors import InputError
+from turtlesim2d.grading import grade
+from turtlesim2d.trajectory import Trajectory, load_csv
+
+from seed_numbers import (
     POINTS_AUTOGRADED,
     POINTS_ON_TIME,
     POINTS_PER_VERTEX,
@@ -18,9 +22,6 @@ from turtlesim2d.assignment import (
     TIME_LIMIT,
     TOLERANCE,
 )
-from turtlesim2d.errors import InputError
-from turtlesim2d.grading import grade
-from turtlesim2d.trajectory import Trajectory, load_csv
 
 SEED_SPARSE = Path(__file__).parent / "data" / "seed_sparse.csv"
 ORIGIN = (0.0, 0.0)
@@ -420,7 +421,7 @@ def test_other_waypoints():
     g = grade(tr, waypoints=[(1.0, 1.0), (2.0, 0.0)])
     assert g.vertices_reached == 2
     assert g.max_score == 2 * POINTS_PER_VERTEX + POINTS_ON_TIME
-    assert g.score == g.max_score
+    assert g.score == 2 * POINTS_PER_VERTEX + POINTS_ON_TIME
 
 
 @pytest.mark.parametrize(

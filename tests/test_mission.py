@@ -5,9 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from turtlesim2d.assignment import SQUARE, TIME_LIMIT, TOLERANCE
 from turtlesim2d.errors import InputError
 from turtlesim2d.mission import DEFAULT_GAINS, Navigator, run_mission
+
+from seed_numbers import CONTROL_RATE, POINTS_AUTOGRADED, POINTS_ON_TIME, TIME_LIMIT, TOLERANCE
 
 
 @pytest.fixture(scope="module", params=["gazebo", "burger"])
@@ -18,9 +19,9 @@ def square(request):
 def test_default_gains_pass_the_square(square):
     grade = square.grade()
     assert grade.vertices_reached == 4
-    assert grade.score == 60
+    assert grade.score == POINTS_AUTOGRADED
     for vertex in grade.vertices:
-        assert vertex.min_distance < 0.05  # well inside the 0.1 m tolerance
+        assert vertex.min_distance < TOLERANCE / 2  # well inside the seed's tolerance
     assert square.stopped and not square.timed_out
     assert square.mission_time < 100.0  # the seed's "about two minutes" is 120 s
 
@@ -37,7 +38,7 @@ def test_waypoints_are_reached_in_order_and_the_robot_ends_at_the_origin(square)
 
 def test_commands_log_follows_the_seed_algorithm(square):
     c = square.commands
-    assert np.allclose(np.diff(c.t), 0.1)
+    assert np.allclose(np.diff(c.t), 1 / CONTROL_RATE)
     # it turns in place (v = 0) at the start of each leg after the first...
     for leg in (1, 2, 3):
         first = np.flatnonzero(c.waypoint == leg)[:5]
@@ -60,7 +61,7 @@ def test_unstable_gains_end_at_the_time_limit_without_nan():
     assert result.timed_out and result.mission_time == pytest.approx(TIME_LIMIT)
     assert np.all(np.isfinite(traj.x)) and np.all(np.isfinite(traj.y))
     grade = result.grade()
-    assert grade.timed_out and grade.score <= 50
+    assert grade.timed_out and grade.score <= POINTS_AUTOGRADED - POINTS_ON_TIME
 
 
 def test_without_the_wrap_the_robot_spins_at_the_pi_jump():
@@ -102,7 +103,3 @@ def test_navigator_stops_after_the_last_waypoint():
     assert nav.step(0.0, 0.0, 0.0) == (0.0, 0.0)
     assert nav.phase == "done"
     assert nav.step(5.0, 5.0, 1.0) == (0.0, 0.0)
-
-
-def test_tolerance_constant_is_the_seeds():
-    assert TOLERANCE == 0.1 and SQUARE[-1] == (0.0, 0.0)

@@ -8,7 +8,6 @@ import matplotlib
 import numpy as np
 import pytest
 
-from turtlesim2d.assignment import SQUARE, TOLERANCE
 from turtlesim2d.errors import InputError
 from turtlesim2d.faults import FaultyBurger
 from turtlesim2d.grading import grade
@@ -27,6 +26,8 @@ from turtlesim2d.robust import (
     robustness_table,
 )
 from turtlesim2d.trajectory import Trajectory
+
+from seed_numbers import SQUARE, TOLERANCE
 
 matplotlib.use("Agg")
 

@@ -10,7 +10,6 @@ import matplotlib
 import numpy as np
 import pytest
 
-from turtlesim2d.assignment import SQUARE, TOLERANCE
 from turtlesim2d.errors import InputError
 from turtlesim2d.trajectory import (
     Trajectory,
@@ -19,6 +18,8 @@ from turtlesim2d.trajectory import (
     plot_trajectory,
     save_csv,
 )
+
+from seed_numbers import SQUARE, TOLERANCE
 
 DATA = Path(__file__).parent / "data"
 SEED_SPARSE = DATA / "seed_sparse.csv"
