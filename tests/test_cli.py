@@ -1,14 +1,20 @@
 """The command line: mission and grade, JSON fields, and clean failures on bad input."""
 
 import json
+import os
+import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from turtlesim2d.cli import main
 
+from seed_numbers import POINTS_AUTOGRADED, SQUARE, TIME_LIMIT, TOLERANCE
+
+SCRIPTS = Path(__file__).parent / "scripts"
 REQUIRED = {"vertices_reached", "vertices", "score", "timed_out"}
 
 
@@ -25,11 +31,12 @@ def test_mission_json_has_the_stable_fields(capsys, tmp_path):
     assert code == 0
     data = json.loads(out)
     assert REQUIRED <= set(data) and "mission_time" in data
-    assert data["vertices_reached"] == 4 and data["score"] == 60 and data["timed_out"] is False
+    assert data["vertices_reached"] == 4 and data["score"] == POINTS_AUTOGRADED
+    assert data["timed_out"] is False
     for vertex in data["vertices"]:
         assert {"target", "reached", "min_distance", "time"} <= set(vertex)
-        assert vertex["reached"] and vertex["min_distance"] < 0.1 and vertex["time"] > 0
-    assert [v["target"] for v in data["vertices"]] == [[4, 0], [4, 4], [0, 4], [0, 0]]
+        assert vertex["reached"] and vertex["min_distance"] < TOLERANCE and vertex["time"] > 0
+    assert [v["target"] for v in data["vertices"]] == [list(v) for v in SQUARE]
     # the seed's format: x,y per row, %f, comma
     first = csv.read_text().splitlines()[0]
     assert first == "0.000000,0.000000"
@@ -57,7 +64,8 @@ def test_mission_text_output(capsys):
 def test_unstable_gains_report_the_timeout(capsys):
     code, out, _ = run_cli(capsys, "mission", "--kp", "25", "--kd", "0", "--json")
     data = json.loads(out)
-    assert code == 0 and data["timed_out"] is True and data["mission_time"] == pytest.approx(240)
+    assert code == 0 and data["timed_out"] is True
+    assert data["mission_time"] == pytest.approx(TIME_LIMIT)
 
 
 @pytest.mark.parametrize(
@@ -80,7 +88,8 @@ def test_bad_input_exits_2_without_traceback(capsys, argv, message):
     _, err = capsys.readouterr()
     assert code == 2
     assert message in err
-    assert "Traceback" not in err
+    assert "Traceback" not in err and "usage:" not in err
+    assert len(err.strip().splitlines()) == 1
 
 
 def test_outputs_that_cannot_be_written_exit_2_without_traceback(capsys, tmp_path):
@@ -141,3 +150,96 @@ def test_sparse_log_is_what_the_template_writes_and_grading_warns(capsys, tmp_pa
     code, out, _ = run_cli(capsys, "grade", str(csv), "--json")
     data = json.loads(out)
     assert any("sparse" in w or "apart" in w for w in data["warnings"])
+
+
+# -- bad input through the real command line: one line on stderr, status 2 -------------------
+
+
+def run_real_cli(cwd, *argv, env=None):
+    """Run ``python -m turtlesim2d ARGV`` in a subprocess; return (status, stdout, stderr)."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "turtlesim2d", *argv],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env=env,
+        timeout=120,
+    )
+    return proc.returncode, proc.stdout, proc.stderr
+
+
+def assert_one_line_error(code, out, err, problem, todo):
+    assert code == 2, err
+    assert out == ""
+    assert len(err.strip().splitlines()) == 1, err
+    assert "Traceback" not in err and "usage:" not in err
+    assert err.startswith("turtlesim2d") and ": error: " in err
+    assert problem in err, err  # names the problem
+    assert todo in err, err  # says what to do
+
+
+HELP = "--help`"  # argparse's errors end "; see `turtlesim2d COMMAND --help`"
+
+
+@pytest.mark.parametrize(
+    ("argv", "problem", "todo"),
+    [
+        # non-finite numbers
+        (["mission", "--kp", "nan"], "argument --kp: 'nan' is not a finite number", HELP),
+        (["mission", "--kd", "inf"], "'inf' is not a finite number", HELP),
+        (["sweep", "--kp", "1", "inf", "3"], "'inf' is not a finite number", HELP),
+        (["grade", "t.csv", "--time", "nan"], "argument --time", HELP),
+        # not numbers at all
+        (["mission", "--kd", "abc"], "argument --kd: 'abc' is not a number", HELP),
+        (["mission", "--max-speed", "1,5"], "'1,5' is not a number", HELP),
+        (["mission", "--robust", "--seed", "1.5"], "is not a whole number", HELP),
+        (["sweep", "--workers", "two"], "argument --workers", HELP),
+        # malformed waypoints
+        (["mission", "--waypoints", "4,0 4"], "waypoint '4' is not a pair", "write them like"),
+        (["mission", "--waypoints", "4,0 4,nan"], "waypoint '4,nan'", HELP),
+        (["mission", "--waypoints", " "], "waypoint list is empty", "give pairs like"),
+        # unknown choices
+        (["mission", "--profile", "gazeb"], "invalid choice: 'gazeb'", "choose from"),
+        (["grade", "t.csv", "--profile", "ros"], "invalid choice: 'ros'", "choose from"),
+        (["mission", "--columns", "csv"], "invalid choice: 'csv'", "choose from"),
+        (["sweep", "--profile", "x"], "invalid choice: 'x'", "choose from"),
+        # unknown options, missing values, unknown or missing command
+        (["mission", "--gain", "3"], "unrecognized arguments: --gain 3", "mission --help`"),
+        (["grade", "t.csv", "--bogus"], "unrecognized arguments: --bogus", "grade --help`"),
+        (["mission", "--kp"], "argument --kp: expected one argument", HELP),
+        (["sweep", "--kd", "0", "1"], "argument --kd: expected 3 arguments", HELP),
+        (["grade"], "the following arguments are required", "grade --help`"),
+        (["frobnicate"], "invalid choice: 'frobnicate'", "choose from 'mission'"),
+        ([], "the following arguments are required: COMMAND", "`turtlesim2d --help`"),
+        # found by the kit, not by argparse
+        (["mission", "--dt", "0"], "dt must be a positive", "positive number of seconds"),
+        (["grade", "does-not-exist.csv"], "does-not-exist.csv: no such file", "check the path"),
+        (["grade", "no/such/closed_loop.py"], "no such file", "closed_loop.py"),
+        (["mission", "--plot", "x.jpeg"], "--plot x.jpeg", "must end in .png, .pdf or .svg"),
+        (["sweep", "-o", "maps.txt"], "-o maps.txt", "must end in"),
+        (["sweep", "--workers", "0"], "workers must be", ">= 1"),
+    ],
+)
+def test_bad_input_is_one_line_through_the_real_command_line(tmp_path, argv, problem, todo):
+    (tmp_path / "t.csv").write_text("0.0,0.0\n1.0,0.0\n")
+    assert_one_line_error(*run_real_cli(tmp_path, *argv), problem, todo)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["t.csv"]  # nothing written
+
+
+def test_ros_without_ros_is_one_line_through_the_real_command_line(tmp_path):
+    # A PATH with only the venv's bin directory: no rosmaster, as where ROS is not installed.
+    bindir = str(Path(sys.executable).parent)
+    if shutil.which("rosmaster", path=bindir):
+        pytest.skip("rosmaster is in the interpreter's own bin directory")
+    env = {**os.environ, "PATH": bindir}
+    shutil.copy(SCRIPTS / "correct_pd.py", tmp_path / "closed_loop.py")
+    result = run_real_cli(tmp_path, "grade", "closed_loop.py", "--ros", env=env)
+    assert_one_line_error(*result, "--ros: ROS 1 is not installed", "install it with: sudo apt")
+    assert result[2].startswith("turtlesim2d grade: error: --ros: ")
+
+
+def test_help_still_prints_the_usage(tmp_path):
+    for argv in ([], ["mission"], ["grade"], ["sweep"]):
+        code, out, err = run_real_cli(tmp_path, *argv, "--help")
+        assert code == 0 and err == ""
+        assert out.startswith("usage: turtlesim2d") and "options:" in out

@@ -11,8 +11,10 @@
     Fly the square for a whole (Kp, Kd) grid at once and map mission time, worst vertex error
     and score, with the Jury boundary of the linear heading loop (``-o sweep.png``).
 
-Every subcommand takes ``--json`` for one JSON object on stdout. Bad input prints one line
-naming the problem and exits with status 2, without a traceback.
+Every subcommand takes ``--json`` for one JSON object on stdout. Bad input, whether argparse
+or the kit finds it, prints one line on stderr naming the problem and what to do, and exits
+with status 2, without argparse's usage block and without a traceback (``--help`` still
+prints the usage).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import NoReturn
 
 from turtlesim2d.errors import InputError
 from turtlesim2d.model import PROFILES
@@ -32,6 +35,41 @@ __all__ = ["build_parser", "main"]
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
+
+
+def _one_line(text: object) -> str:
+    """Join a message's lines, so that bad input is always reported on one line."""
+    return " ".join(line.strip() for line in str(text).splitlines() if line.strip())
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line on stderr and exit status 2.
+
+    argparse prints its usage block before the error; here the line names the problem
+    and points to ``--help`` instead. Subcommands use the same class
+    (``add_subparsers(parser_class=_Parser)``), and an unrecognised option is reported by
+    the subcommand it was given to.
+    """
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        #: The subcommands' parsers by name (filled in by :func:`build_parser`).
+        self.commands: dict[str, argparse.ArgumentParser] = {}
+
+    def error(self, message: str) -> NoReturn:
+        """Print one line, PROG: error: MESSAGE; see `PROG --help`, on stderr; exit 2."""
+        self.exit(
+            EXIT_BAD_INPUT,
+            f"{self.prog}: error: {_one_line(message)}; see `{self.prog} --help`\n",
+        )
+
+    def parse_args(self, args=None, namespace=None):
+        """Parse as argparse does; an unrecognised option is the subcommand's error."""
+        parsed, extras = self.parse_known_args(args, namespace)
+        if extras:
+            owner = self.commands.get(getattr(parsed, "command", None), self)
+            owner.error(f"unrecognized arguments: {' '.join(extras)}")
+        return parsed
 
 
 def _number(text: str) -> float:
@@ -102,6 +140,8 @@ def _cmd_mission(args: argparse.Namespace) -> int:
     if args.output:
         _output_folder("-o", args.output)
     if args.plot:
+        if Path(args.plot).suffix.lower() not in {".png", ".pdf", ".svg"}:  # before the run
+            raise InputError(f"--plot {args.plot}: the file must end in .png, .pdf or .svg")
         _output_folder("--plot", args.plot)
     result = run_mission(
         args.waypoints or SQUARE,
@@ -178,9 +218,7 @@ def _save_plot(result, path: str, grade) -> Path:
 
     from turtlesim2d.trajectory import plot_trajectory
 
-    out = Path(path)
-    if out.suffix.lower() not in {".png", ".pdf", ".svg"}:
-        raise InputError(f"--plot {path}: the file must end in .png, .pdf or .svg")
+    out = Path(path)  # its suffix and folder were checked before the run
     fig, ax = plt.subplots(figsize=(6, 6))
     g = result.gains
     plot_trajectory(
@@ -400,12 +438,14 @@ def build_parser() -> argparse.ArgumentParser:
     from turtlesim2d import __version__
     from turtlesim2d.mission import DEFAULT_GAINS
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="turtlesim2d",
         description="The TurtleBot3 square assignment offline: simulate, grade, analyse.",
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    sub = parser.add_subparsers(
+        dest="command", metavar="COMMAND", required=True, parser_class=_Parser
+    )
 
     m = sub.add_parser("mission", help="fly the square under the PD controller and grade it")
     m.add_argument(
@@ -506,6 +546,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     w.add_argument("--json", action="store_true", help="print one JSON object")
     w.set_defaults(func=_cmd_sweep)
+    parser.commands.update(sub.choices)
     return parser
 
 
@@ -521,6 +562,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     -------
     int
         Exit status: 0 on success, 2 for bad input, 130 when interrupted.
+
+    Raises
+    ------
+    SystemExit
+        With status 2 for an argument that argparse refuses (after its one line on
+        stderr), and 0 after ``--help`` or ``--version``, as argparse does.
     """
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -528,7 +575,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return func(args)
     except InputError as exc:
-        print(f"turtlesim2d {args.command}: error: {exc}", file=sys.stderr)
+        print(f"turtlesim2d {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print(f"turtlesim2d {args.command}: interrupted", file=sys.stderr)
@@ -539,7 +586,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:  # a file that cannot be read or written, found late
         where = f"{exc.filename}: " if exc.filename else ""
         print(
-            f"turtlesim2d {args.command}: error: {where}{exc.strerror or exc} "
+            f"turtlesim2d {args.command}: error: {where}{_one_line(exc.strerror or exc)} "
             "(check the path, and that its folder exists and you may write there)",
             file=sys.stderr,
         )
