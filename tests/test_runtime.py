@@ -20,6 +20,8 @@ from turtlesim2d.errors import InputError
 from turtlesim2d.runtime import find_scripts, folder_table, grade_folder, grade_script
 from turtlesim2d.runtime.ros import ros_problem, run_ros
 
+from clock_checks import check_clock, probe_log
+
 SCRIPTS = Path(__file__).parent / "scripts"
 STUBS = Path(__file__).resolve().parents[1] / "turtlesim2d" / "runtime" / "stubs"
 
@@ -66,7 +68,10 @@ def test_seed_sample_drives_forward_once_and_returns():
     # The template logs its first point at the 100th odometry message: an empty file.
     assert r.script_csv is not None and r.script_csv.strip() == ""
     assert r.script_trajectory is None
-    assert r.details["resets"] == 10
+    # The first of its 10 resets goes out the moment the publisher is made, before rospy has
+    # connected it: lost, as in ROS (nothing listens to /reset in Gazebo anyway).
+    assert r.details["resets"] == 9 and r.details["lost"] == {"reset": 1}
+    assert r.notes == []
 
 
 def test_correct_solution_gets_every_point():
@@ -307,6 +312,19 @@ def test_time_and_callbacks_seen_by_a_script(tmp_path):
     rate = (len(stamps) - 1) / (stamps[-1] - stamps[0])
     assert 29.0 < rate < 30.1
     assert times[0] >= 1.0  # ROS time does not start at 0 (rospy's "no clock yet")
+
+
+def test_clock_each_message_at_its_stamp_and_before_the_sleep_that_spans_it():
+    r = graded("clock_probe")
+    messages, wakes = check_clock(probe_log(r))
+    # In-process the callbacks run at the odometry stamps themselves: rospy.Time.now()
+    # inside the callback is the message's stamp, to the nanosecond.
+    assert all(now == stamp for _seq, stamp, now in messages)
+    assert len(wakes) == 30 and r.mission_time == 3.0
+    # The probe's first command, published the moment its Publisher was made, is lost as in
+    # rospy; the rest drive the robot.
+    assert r.details["lost"] == {"cmd_vel": 1} and r.details["commands"] == 29
+    assert any("before rospy had connected" in n for n in r.notes)
 
 
 def test_spin_with_a_callback_that_drives_and_shuts_down(tmp_path):

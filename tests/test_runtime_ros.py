@@ -6,6 +6,7 @@ process behind.
 """
 
 import json
+import math
 import os
 import subprocess
 import textwrap
@@ -15,6 +16,9 @@ import pytest
 
 from turtlesim2d.runtime import grade_script
 from turtlesim2d.runtime.ros import ROS_PYTHON, ros_problem
+
+from clock_checks import TICK_NS, check_clock, probe_log
+from seed_numbers import POINTS_AUTOGRADED, POINTS_ON_TIME, TIME_LIMIT
 
 SCRIPTS = Path(__file__).parent / "scripts"
 STUBS = Path(__file__).resolve().parents[1] / "turtlesim2d" / "runtime" / "stubs"
@@ -67,22 +71,50 @@ def ros_graded(name, **kwargs):
     return _cache[key]
 
 
-def test_correct_solution_same_verdict_in_both_modes():
-    ros = ros_graded("correct_pd")
-    local = grade_script(SCRIPTS / "correct_pd.py")
-    assert ros.mode == "ros" and local.mode == "in-process"
-    for r in (ros, local):
-        assert r.status == "finished" and r.exited and r.stopped and not r.timed_out
-        assert r.grade.vertices_reached == 4 and r.grade.score == 60
+#: Every fixture whose loop sleeps (all but never_sleeps): the two modes must agree on them.
+SLEEPING = sorted(p.stem for p in SCRIPTS.glob("*.py") if p.stem != "never_sleeps")
+
+
+@pytest.mark.parametrize("name", SLEEPING)
+def test_in_process_and_ros_agree_on_every_fixture_that_sleeps(name):
+    """The README's claim: each vertex's closest approach within 1 mm, each time 0.1 s."""
+    ros = ros_graded(name)
+    local = grade_script(SCRIPTS / f"{name}.py")
+    assert (ros.mode, local.mode) == ("ros", "in-process")
+    assert ros.status == local.status and ros.exited == local.exited
+    assert ros.stopped == local.stopped and ros.timed_out == local.timed_out
     assert ros.grade.verdict == local.grade.verdict
+    # the same end of the graded window: the script's last moment in simulated time
+    assert abs(ros.mission_time - local.mission_time) <= 0.1 + 1e-9
     for a, b in zip(ros.grade.vertices, local.grade.vertices, strict=True):
-        assert abs(a.min_distance - b.min_distance) < 0.02
-        assert abs(a.time - b.time) < 1.0
-    assert abs(ros.mission_time - local.mission_time) < 1.0
-    assert ros.exit_code == 0
+        if not math.isfinite(b.min_distance):  # the robot never left the start
+            assert not math.isfinite(a.min_distance)
+            continue
+        assert abs(a.min_distance - b.min_distance) < 1e-3, (a, b)
+        assert (a.time is None) == (b.time is None)
+        if a.time is not None:
+            assert abs(a.time - b.time) <= 0.1 + 1e-9, (a, b)
+
+
+def test_correct_solution_under_ros():
+    r = ros_graded("correct_pd")
+    assert r.status == "finished" and r.exited and r.stopped and not r.timed_out
+    assert r.grade.vertices_reached == 4 and r.grade.score == POINTS_AUTOGRADED
+    assert r.exit_code == 0
     # the script's own log, written by the real rospy script
-    assert ros.script_trajectory is not None and len(ros.script_trajectory) > 20
-    assert ros.details["lockstep"]["steps"] > 500
+    assert r.script_trajectory is not None and len(r.script_trajectory) > 20
+    assert r.details["lockstep"]["steps"] > 500
+
+
+def test_ros_clock_each_message_before_the_sleep_that_spans_it():
+    r = ros_graded("clock_probe")
+    messages, wakes = check_clock(probe_log(r))
+    # Lock-step: a period's odometry goes out before its /clock tick, so inside the
+    # callback rospy.Time.now() is still the tick before the message's stamp.
+    start = probe_log(r)["start"]
+    for _seq, stamp, now in messages:
+        assert (now - start) % TICK_NS == 0 and stamp - TICK_NS <= now < stamp
+    assert len(wakes) == 30 and r.mission_time == 3.0
 
 
 def test_seed_sample_under_ros():
@@ -95,16 +127,21 @@ def test_seed_sample_under_ros():
 def test_never_stops_is_shut_down_at_the_limit_and_saves_its_file():
     r = ros_graded("never_stops")
     assert r.status == "timed_out" and r.timed_out and not r.exited
-    assert r.grade.vertices_reached == 4 and r.grade.score == 50
-    assert 240.0 <= r.mission_time < 242.0
+    assert r.grade.vertices_reached == 4 and r.grade.score == POINTS_AUTOGRADED - POINTS_ON_TIME
+    assert r.mission_time == TIME_LIMIT  # the graded window never runs past the limit
     assert r.script_trajectory is not None and len(r.script_trajectory) > 60
 
 
 @pytest.mark.slow
-def test_never_sleeps_is_graded_not_hung():
+def test_never_sleeps_is_graded_not_hung_and_gets_the_in_process_verdict():
     r = ros_graded("never_sleeps")
-    assert r.status in ("finished", "timed_out")
-    assert len(r.truth) > 100 and r.grade.vertices_reached >= 1
+    local = grade_script(SCRIPTS / "never_sleeps.py")
+    assert r.status == local.status == "finished"
+    assert r.grade.verdict == local.grade.verdict
+    # A loop that never sleeps is stepped over every 20 ms of wall time with --ros and moved
+    # 1 ms per rospy call in-process, so the paths differ (README: up to a few centimetres).
+    for a, b in zip(r.grade.vertices, local.grade.vertices, strict=True):
+        assert abs(a.min_distance - b.min_distance) < 0.03
 
 
 def test_crash_half_way_under_ros():

@@ -103,6 +103,7 @@ class _Runner:
                     else world.first_command_ns / NS,
                     bad_commands=world.bad_commands,
                     published={k: list(v) for k, v in world.published.items()},
+                    lost=dict(world.lost),
                     subscribed=dict(world.subscribed),
                     callback_errors=world.callback_errors,
                     callback_error_text=world.callback_error_text,

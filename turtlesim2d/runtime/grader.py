@@ -351,6 +351,14 @@ def _topic_notes(info: dict[str, Any]) -> list[str]:
             notes.append(f"it subscribed to /{topic} as {typ}; odom carries nav_msgs/Odometry")
         elif topic not in ODOM_TOPICS:
             notes.append(f"it subscribed to /{topic}, on which nothing is published (use odom)")
+    for topic, n in sorted((info.get("lost") or {}).items()):
+        if topic not in CMD_VEL_TOPICS:  # a lost /reset changes nothing in Gazebo
+            continue
+        notes.append(
+            f"its first {n} message(s) on /{topic} were published before rospy had connected "
+            "the new publisher, and were lost (as in ROS, where the connection takes a moment: "
+            "sleep one tick after creating a Publisher, or check get_num_connections())"
+        )
     if info.get("initialized") and not any(t in CMD_VEL_TOPICS for t in published):
         notes.append("it never published a velocity command on /cmd_vel")
     return notes
@@ -425,6 +433,10 @@ def build_result(raw: RawRun, script: Path, profile: str, time_limit: float) -> 
     if truth is None or len(truth.get("t", ())) == 0:
         truth = {k: np.zeros(1) for k in ("t", "x", "y", "theta", "v", "omega")}
         t_end = 0.0
+    if info.get("limit_hit"):
+        # The graded window closes at the script's last moment, never after the time limit
+        # (a script shut down there may run on a little, but what it does then does not count).
+        t_end = min(t_end, time_limit)
     t = truth["t"]
     graded = _trajectory(truth, t <= t_end + 1e-9)
     after = t > t_end + 1e-9

@@ -34,6 +34,9 @@ from turtlesim2d.runtime.runs import KIT_ROOT, RawRun, _tail, collect, stop_proc
 
 __all__ = ["INSTALL_HINT", "ROS_PYTHON", "free_port", "ros_problem", "run_ros"]
 
+#: Put first on the script's PYTHONPATH: its sitecustomize marks the end of the script's code.
+ROS_SITE = Path(__file__).resolve().parent / "ros_site"
+
 #: The Python that has Debian's rospy.
 ROS_PYTHON = "/usr/bin/python3"
 
@@ -112,11 +115,13 @@ def _ros_env(port: int, ros_home: Path) -> dict[str, str]:
     return env
 
 
-def _start(cmd: list[str], env: dict[str, str], cwd: Path, log: Path) -> subprocess.Popen:
+def _start(
+    cmd: list[str], env: dict[str, str], cwd: Path, log: Path, pass_fds: tuple[int, ...] = ()
+) -> subprocess.Popen:
     with open(log.with_suffix(".out"), "wb") as so, open(log.with_suffix(".err"), "wb") as se:
         return subprocess.Popen(
             cmd, env=env, cwd=str(cwd), stdin=subprocess.DEVNULL, stdout=so, stderr=se,
-            start_new_session=True,
+            start_new_session=True, pass_fds=pass_fds,
         )
 
 
@@ -200,11 +205,18 @@ def run_ros(
         port = free_port()
         env = _ros_env(port, ros_home)
         node_env = {**env, "PYTHONPATH": str(KIT_ROOT), "PYTHONNOUSERSITE": "1"}
+        # The script's end-of-code marker (ros_site/sitecustomize.py) to the node.
+        end_read, end_write = os.pipe()
+        # The script's acknowledgements of odometry and clock messages to the node.
+        ack_read, ack_write = os.pipe()
+        unclosed = {end_read, end_write, ack_read, ack_write}
         cfg = {
             "out": str(out),
             "profile": profile,
             "overrides": overrides or {},
             "time_limit": time_limit,
+            "end_fd": end_read,
+            "ack_fd": ack_read,
         }
         (tmpdir / "node.json").write_text(json.dumps(cfg))
         script_proc = None
@@ -220,7 +232,10 @@ def run_ros(
                 proxy.setParam("/turtlesim2d", "/use_sim_time", True)
             node_py = Path(__file__).resolve().parent / "rosnode.py"
             node = _start([python, str(node_py), str(tmpdir / "node.json")], node_env, tmpdir,
-                          tmpdir / "node")
+                          tmpdir / "node", pass_fds=(end_read, ack_read))
+            for fd in (end_read, ack_read):
+                os.close(fd)
+                unclosed.discard(fd)
             procs.append(("simulator node", node))
             deadline = time.monotonic() + 30.0
             while not (out / "ready").exists():
@@ -233,7 +248,14 @@ def run_ros(
                     raise RuntimeError("the simulator node was not ready within 30 s")
                 time.sleep(0.01)
             started = time.time()
-            script_proc = _start([python, str(script)], env, workdir, tmpdir / "script")
+            script_env = {**env, "PYTHONPATH": str(ROS_SITE),
+                          "TURTLESIM2D_END_FD": str(end_write),
+                          "TURTLESIM2D_ACK_FD": str(ack_write)}
+            script_proc = _start([python, str(script)], script_env, workdir, tmpdir / "script",
+                                 pass_fds=(end_write, ack_write))
+            for fd in (end_write, ack_write):
+                os.close(fd)
+                unclosed.discard(fd)
             procs.append(("script", script_proc))
             (out / "script.tmp").write_text(str(script_proc.pid))
             os.replace(out / "script.tmp", out / "script.pid")
@@ -247,6 +269,8 @@ def run_ros(
             except subprocess.TimeoutExpired:
                 pass
         finally:
+            for fd in unclosed:
+                os.close(fd)
             for _name, p in reversed(procs):
                 first = signal.SIGTERM if _name == "rosmaster" else signal.SIGINT
                 if p.poll() is None:

@@ -43,6 +43,8 @@ ODOM_TIMEOUT = 0.005
 POLL = 0.0003
 #: Wall time the clock waits for a script's new publisher or subscriber to connect (s).
 CONNECT_WAIT = 1.0
+#: Wall time the node waits for the script to acknowledge an odometry or clock message (s).
+ACK_TIMEOUT = 0.25
 
 
 def tasks_idle(pid: int, skip: int | None = None) -> bool | None:
@@ -147,7 +149,20 @@ class SimNode:
         self.graph_dirty = True
         self.script_threads = 0
         self.checks = 0
-        self.stats = {"steps": 0, "idle_steps": 0, "timeout_steps": 0, "odom_waits_timed_out": 0}
+        self.stats = {"steps": 0, "idle_steps": 0, "timeout_steps": 0, "odom_waits_timed_out": 0,
+                      "ack_timeouts": 0}
+        #: The last /clock published (ns of simulated time).
+        self.clock_ns = 0
+        #: The script's last moment in simulated time: the latest tick it waited for, or the
+        #: clock when it last published (ns). The graded window closes here.
+        self.last_moment_ns = 0
+        #: Read end of the pipe on which the script's sitecustomize marks the end of its code.
+        self.end_fd: int | None = cfg.get("end_fd")
+        self.script_ended = False
+        #: Read end of the pipe on which the script acknowledges odometry and clock messages.
+        self.ack_fd: int | None = cfg.get("ack_fd")
+        self.acked = {b"o": 0, b"c": -1}
+        self._ack_buffer = b""
 
     def note(self, text: str) -> None:
         if len(self.events) < 50:
@@ -164,6 +179,7 @@ class SimNode:
                     self.bad_commands.append((self.sim.time_ns / 1e9, v, w))
             else:
                 self.sim.command(v, w)
+                self.last_moment_ns = max(self.last_moment_ns, self.clock_ns)
                 self.commands += 1
                 self.last_command = (v, w)
                 if self.first_command_ns is None:
@@ -173,6 +189,7 @@ class SimNode:
     def on_reset(self, msg: Any) -> None:
         with self.lock:
             self.sim.reset()
+            self.last_moment_ns = max(self.last_moment_ns, self.clock_ns)
             self.resets += 1
         self.arrived.set()
 
@@ -266,6 +283,69 @@ class SimNode:
             self.subscribed[name] = typemap.get(name, self.subscribed[name])
 
     # -- the run --------------------------------------------------------------------------
+    def ended(self) -> bool:
+        """Return whether the script has marked the end of its own code (see ros_site)."""
+        if self.script_ended or self.end_fd is None:
+            return self.script_ended
+        import select
+
+        if select.select([self.end_fd], [], [], 0)[0]:
+            data = os.read(self.end_fd, 16)
+            if b"E" in data:
+                self.script_ended = True
+            if not data or self.script_ended:  # marked, or the script closed its end
+                os.close(self.end_fd)
+                self.end_fd = None
+        return self.script_ended
+
+    def _read_acks(self, timeout: float) -> None:
+        import select
+        import struct
+
+        if self.ack_fd is None:
+            return
+        if not select.select([self.ack_fd], [], [], timeout)[0]:
+            return
+        data = os.read(self.ack_fd, 4096)
+        if not data:  # the script's process has ended (or closed its end)
+            os.close(self.ack_fd)
+            self.ack_fd = None
+            return
+        buf = self._ack_buffer + data
+        cut = len(buf) - len(buf) % 9
+        for kind, value in struct.iter_unpack("<cq", buf[:cut]):
+            if kind in self.acked:
+                self.acked[kind] = max(self.acked[kind], value)
+        self._ack_buffer = buf[cut:]
+
+    def wait_ack(self, pid: int, kind: bytes, value: int) -> bool:
+        """Wait until the script has acknowledged message ``value`` of ``kind`` (see ros_site).
+
+        ``kind`` is ``b"o"`` (odometry, ``value`` its ``header.seq``) or ``b"c"`` (the clock,
+        ``value`` in ns). Returns False if it did not within :data:`ACK_TIMEOUT`.
+        """
+        deadline = time.monotonic() + ACK_TIMEOUT
+        while self.acked[kind] < value:
+            if self.ack_fd is None or self.stop.is_set() or not _alive(pid):
+                return False
+            left = deadline - time.monotonic()
+            if left <= 0:
+                self.stats["ack_timeouts"] += 1
+                return False
+            self._read_acks(min(left, 0.01))
+        return True
+
+    def take_odometry(self, pid: int, odom_pub: Any) -> str:
+        """Wait until the script has taken the odometry just sent (acknowledged, or idle)."""
+        # rospy numbers the messages it sends to connected subscribers (header.seq).
+        sent = odom_pub.impl.seq
+        if sent > self.acked[b"o"] and self.wait_ack(pid, b"o", sent):
+            return "acknowledged"
+        how = self.wait_idle(pid, ODOM_TIMEOUT, wake_on_message=False, check_graph=False)
+        if how == "timeout":
+            self.stats["odom_waits_timed_out"] += 1
+        return how
+
     def wait_idle(
         self, pid: int, timeout: float, *, wake_on_message: bool, check_graph: bool
     ) -> str:
@@ -274,6 +354,7 @@ class SimNode:
         own = os.getpid()
         deadline = time.monotonic() + timeout
         streak = 0
+        was_connecting = False
         while True:
             if self.stop.is_set():
                 return "stop"
@@ -282,11 +363,24 @@ class SimNode:
                 return "gone"
             if script and main_thread_waiting(pid) and tasks_idle(own, skip=me):
                 streak += 1
-                if streak >= 2 and (not check_graph or self.graph_settled(pid)):
-                    return "idle"
+                if streak >= 2:
+                    # A blocked script waits for its new endpoints to connect, each at most
+                    # CONNECT_WAIT (graph_ready), whatever the timeout.
+                    if check_graph and not self.graph_settled(pid):
+                        was_connecting = True
+                    elif was_connecting:
+                        # Connected just now: the script's side may still be adding the new
+                        # connection (rospy answers the handshake first), so look again.
+                        was_connecting, streak = False, 0
+                    else:
+                        # The marker is written before the script blocks in its exit path,
+                        # so a blocked script that has marked it is seen as ended, not idle.
+                        return "ended" if self.ended() else "idle"
             else:
                 streak = 0
-            if time.monotonic() > deadline:
+            if self.ended():
+                return "ended"
+            if time.monotonic() > deadline and not was_connecting:
                 return "timeout"
             if wake_on_message:
                 self.arrived.wait(POLL)
@@ -345,8 +439,12 @@ class SimNode:
         (self.out / "ready").write_text("ready\n")
 
         def clock(t_ns: int) -> None:
+            """Publish the clock and wait until the script has taken it (acknowledged)."""
+            self.clock_ns = t_ns
             ros = t_ns + CLOCK_OFFSET_NS
             clock_pub.publish(Clock(clock=rospy.Time(ros // NS, ros % NS)))
+            if clock_pub.get_num_connections() > 0:
+                self.wait_ack(pid, b"c", ros)
 
         # The script's pid, written by the parent once it has started the script.
         pid_file = self.out / "script.pid"
@@ -370,6 +468,7 @@ class SimNode:
             self.wait_idle(pid, STEP_TIMEOUT, wake_on_message=True, check_graph=True)
         seq = 0
         sigint_sent = False
+        waiting = True  # the script was blocked when the last step ended
         while not self.stop.is_set() and self.initialized and _alive(pid):
             self.arrived.clear()
             with self.lock:
@@ -378,13 +477,19 @@ class SimNode:
                 seq += 1
                 odom_pub.publish(fill_odometry(Odometry(), odom, seq=seq,
                                                offset_ns=CLOCK_OFFSET_NS, time_class=rospy.Time))
-            if messages and self.wait_idle(
-                pid, ODOM_TIMEOUT, wake_on_message=False, check_graph=False
-            ) == "timeout":
-                self.stats["odom_waits_timed_out"] += 1
+            if messages and self.take_odometry(pid, odom_pub) == "ended":
+                self.note("the script's code ended")
+                break
             clock(sim.time_ns)
+            if waiting:  # a tick the script waited for belongs to its run
+                with self.lock:
+                    self.last_moment_ns = max(self.last_moment_ns, sim.time_ns)
             self.stats["steps"] += 1
             how = self.wait_idle(pid, STEP_TIMEOUT, wake_on_message=True, check_graph=True)
+            waiting = how == "idle"
+            if how == "ended":
+                self.note("the script's code ended")
+                break
             if how == "idle":
                 self.stats["idle_steps"] += 1
             elif how == "timeout":
@@ -414,7 +519,9 @@ class SimNode:
                     break
         self.new_topics = True
         self.graph_ready()
-        t_end = sim.time_ns
+        # The graded window closes at the script's last moment (see README, "the end of a
+        # run"): steps taken while a finished script's process winds down do not count.
+        t_end = self.last_moment_ns
         deadline = time.monotonic() + 10.0
         while _alive(pid) and not self.stop.is_set() and time.monotonic() < deadline:
             time.sleep(0.005)

@@ -91,6 +91,8 @@ class World:
         self.last_command = (0.0, 0.0)
         self.first_command_ns = None
         self.bad_commands = []
+        self.lost = {}  # topic -> messages published before the publisher was connected
+        self.latched = {}  # topic -> (data_class, msg): a latched publisher's last such message
         self.callback_errors = 0
         self.callback_error_text = None
         self.dead_callbacks = []
@@ -215,6 +217,8 @@ class World:
         """Move the clock to the next event: an odometry update, a timer, a wake-up, the limit."""
         sim = self.sim
         self.last_progress = time.monotonic()
+        if self.latched:
+            self._connect_latched()
         target = min(self.sleepers.values(), default=INF)
         nxt = sim.next_update_ns
         if nxt < target:
@@ -307,8 +311,12 @@ class World:
             return int(t in CMD_VEL_TOPICS or t in RESET_TOPICS)
         return int(t in ODOM_TOPICS)
 
-    def publish(self, topic, data_class, msg):
-        """Take a message the script published: ``cmd_vel`` and ``reset`` reach the robot."""
+    def publish(self, topic, data_class, msg, *, connected=True, latch=False):
+        """Take a message the script published: ``cmd_vel`` and ``reset`` reach the robot.
+
+        A message published before its publisher was connected (``connected=False``) is
+        lost, as in rospy; a latched publisher's last one is delivered as the clock moves.
+        """
         self.touch()
         t = normalize(topic)
         with self.lock:
@@ -316,31 +324,49 @@ class World:
                 return
             entry = self.published.setdefault(t, [data_class._type, 0])
             entry[1] += 1
-            if t in CMD_VEL_TOPICS and data_class._type == "geometry_msgs/Twist":
-                try:
-                    v, w = float(msg.linear.x), float(msg.angular.z)
-                    for name in ("x", "y", "z"):
-                        float(getattr(msg.linear, name))
-                        float(getattr(msg.angular, name))
-                except (TypeError, ValueError, AttributeError) as exc:
-                    from rospy.exceptions import ROSSerializationException
+            if not connected:
+                if latch:
+                    self.latched[t] = (data_class, msg)
+                elif t in CMD_VEL_TOPICS or t in RESET_TOPICS:
+                    self.lost[t] = self.lost.get(t, 0) + 1
+                return
+            self._take(t, data_class, msg)
 
-                    raise ROSSerializationException(
-                        f"field linear/angular of geometry_msgs/Twist must be float64: {exc}"
-                    ) from None
-                if not (math.isfinite(v) and math.isfinite(w)):
-                    if len(self.bad_commands) < 5:
-                        self.bad_commands.append((self.now_ns / NS, v, w))
-                    self.note(f"cmd_vel with a non-finite value ({v}, {w}) ignored")
-                    return
-                self.sim.command(v, w)
-                self.commands += 1
-                self.last_command = (v, w)
-                if self.first_command_ns is None:
-                    self.first_command_ns = self.now_ns
-            elif t in RESET_TOPICS and data_class._type == "std_msgs/Empty":
-                self.sim.reset()
-                self.resets += 1
+    def _take(self, t, data_class, msg):
+        if t in CMD_VEL_TOPICS and data_class._type == "geometry_msgs/Twist":
+            try:
+                v, w = float(msg.linear.x), float(msg.angular.z)
+                for name in ("x", "y", "z"):
+                    float(getattr(msg.linear, name))
+                    float(getattr(msg.angular, name))
+            except (TypeError, ValueError, AttributeError) as exc:
+                from rospy.exceptions import ROSSerializationException
+
+                raise ROSSerializationException(
+                    f"field linear/angular of geometry_msgs/Twist must be float64: {exc}"
+                ) from None
+            if not (math.isfinite(v) and math.isfinite(w)):
+                if len(self.bad_commands) < 5:
+                    self.bad_commands.append((self.now_ns / NS, v, w))
+                self.note(f"cmd_vel with a non-finite value ({v}, {w}) ignored")
+                return
+            self.sim.command(v, w)
+            self.commands += 1
+            self.last_command = (v, w)
+            if self.first_command_ns is None:
+                self.first_command_ns = self.now_ns
+        elif t in RESET_TOPICS and data_class._type == "std_msgs/Empty":
+            self.sim.reset()
+            self.resets += 1
+
+    def _connect_latched(self):
+        """Deliver the latched messages as the clock moves on (the publishers connect)."""
+        latched, self.latched = self.latched, {}
+        for t, (data_class, msg) in latched.items():
+            try:
+                self._take(t, data_class, msg)
+            except Exception as exc:
+                self.note(f"latched message on /{t} dropped: {exc}")
 
     # -- odometry to the script ----------------------------------------------------------
     def _make_odometry(self, odom):

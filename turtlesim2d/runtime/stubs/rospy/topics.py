@@ -73,6 +73,11 @@ class Publisher(Topic):
     def __init__(self, name, data_class, subscriber_listener=None, tcp_nodelay=False,
                  latch=False, headers=None, queue_size=None):
         super().__init__(name, data_class, "pub")
+        # rospy connects a new publisher to its subscribers a moment after it is made: what
+        # it publishes before the clock has moved on is lost (a latched one keeps its last).
+        world = _sim.world
+        self._created_ns = world.now_ns if world.sim is not None else 0
+        self._latch = bool(latch)
         if queue_size is None:
             warnings.warn(
                 "The publisher should be created with an explicit keyword argument "
@@ -91,7 +96,15 @@ class Publisher(Topic):
                 "ROS node has not been initialized yet. Please call init_node() first"
             )
         data = args_kwds_to_message(self.data_class, args, kwds)
-        _sim.world.publish(self.name, self.data_class, data)
+        world = _sim.world
+        connected = world.now_ns > self._created_ns
+        world.publish(self.name, self.data_class, data, connected=connected, latch=self._latch)
+
+    def get_num_connections(self):
+        """Return 1 once the simulator has connected to this publisher (the clock has moved)."""
+        if _sim.world.now_ns <= self._created_ns:
+            return 0
+        return super().get_num_connections()
 
     def unregister(self):
         """Stop publishing."""
