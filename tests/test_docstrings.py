@@ -20,7 +20,7 @@ matplotlib.use("Agg")
 
 # Modules that need optional heavy parts (python-control) or a subprocess environment are
 # still checked; only modules that cannot be imported in a plain test process are skipped.
-SKIP_PREFIXES = ("turtlesim2d.runtime.stubs",)
+SKIP_PREFIXES = ("turtlesim2d.runtime.script_side", "turtlesim2d.runtime.ros_site")
 
 
 def package_modules():

@@ -23,7 +23,7 @@ from turtlesim2d.runtime.ros import ros_problem, run_ros
 from clock_checks import check_clock, probe_log
 
 SCRIPTS = Path(__file__).parent / "scripts"
-STUBS = Path(__file__).resolve().parents[1] / "turtlesim2d" / "runtime" / "stubs"
+STUBS = Path(__file__).resolve().parents[1] / "turtlesim2d" / "runtime" / "script_side"
 
 _cache = {}
 
@@ -222,11 +222,16 @@ def test_save_writes_truth_script_log_json_and_plot(tmp_path):
     names = sorted(p.name for p in files)
     assert names == [
         "correct_pd.json",
+        "correct_pd.output.txt",
         "correct_pd.png",
         "correct_pd.trajectory.csv",
         "correct_pd.truth.csv",
     ]
     assert (tmp_path / "correct_pd.trajectory.csv").read_text() == r.script_csv
+    # its whole output, rospy.loginfo lines and all, as it came
+    printed = (tmp_path / "correct_pd.output.txt").read_text()
+    assert printed == r.output and printed.count("[INFO]") >= 27
+    assert "reached [0, 0]" in printed
     from turtlesim2d.trajectory import load_csv
 
     back = load_csv(tmp_path / "correct_pd.truth.csv")

@@ -21,7 +21,7 @@ from clock_checks import TICK_NS, check_clock, probe_log
 from seed_numbers import POINTS_AUTOGRADED, POINTS_ON_TIME, TIME_LIMIT
 
 SCRIPTS = Path(__file__).parent / "scripts"
-STUBS = Path(__file__).resolve().parents[1] / "turtlesim2d" / "runtime" / "stubs"
+STUBS = Path(__file__).resolve().parents[1] / "turtlesim2d" / "runtime" / "script_side"
 
 PROBLEM = ros_problem()
 pytestmark = [

@@ -29,6 +29,7 @@ Sources and measurements are in ``shared/notes/facts.md``.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, field, fields, replace
 from typing import Literal
 
@@ -393,6 +394,15 @@ class _History:
     omega: list[float] = field(default_factory=list)
 
 
+def _copy_state(value: object) -> object:
+    """Copy a list or queue of a robot's state (and the lists inside); the rest as is."""
+    if isinstance(value, list):
+        return [list(v) if isinstance(v, list) else v for v in value]
+    if isinstance(value, deque):
+        return deque(list(v) if isinstance(v, list) else v for v in value)
+    return value
+
+
 class Burger:
     """A simulated TurtleBot3 Burger that takes ``cmd_vel`` and publishes odometry.
 
@@ -687,6 +697,48 @@ class Burger:
             h.v.append(v)
             h.omega.append(omega)
         return odom
+
+    def snapshot(self) -> dict[str, object]:
+        """Return the robot's whole state, for :meth:`restore` to go back to.
+
+        The grader's simulator runs a little ahead of a graded script and comes back when
+        the script publishes in between (:mod:`turtlesim2d.runtime.simulator`); coming back
+        must give the very bits of never having gone ahead. The ground truth is kept by its
+        length; lists and queues of the state are copied, the rest is immutable.
+
+        Returns
+        -------
+        dict
+            The state (opaque).
+
+        Examples
+        --------
+        >>> robot = Burger("gazebo")
+        >>> robot.command(0.2, 0.5)
+        >>> state = robot.snapshot()
+        >>> _ = robot.advance_to(2 * NS_PER_S)
+        >>> robot.restore(state)
+        >>> robot.time_ns, len(robot.history()["t"])
+        (0, 1)
+        """
+        state = {k: _copy_state(v) for k, v in self.__dict__.items() if k != "_history"}
+        state["_history_len"] = len(self._history.t)
+        return state
+
+    def restore(self, state: dict[str, object]) -> None:
+        """Go back to a :meth:`snapshot` taken earlier in this run.
+
+        Parameters
+        ----------
+        state : dict
+            What :meth:`snapshot` returned (it can be restored more than once).
+        """
+        n = int(state["_history_len"])  # type: ignore[call-overload]
+        for name in _History.__annotations__:
+            del getattr(self._history, name)[n:]
+        self.__dict__.update(
+            {k: _copy_state(v) for k, v in state.items() if k != "_history_len"}
+        )
 
     def history(self) -> dict[str, np.ndarray]:
         """Return the ground truth at every update since the start (world frame, full rate).

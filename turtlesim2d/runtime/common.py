@@ -1,28 +1,21 @@
-"""What both grading modes share: the clock's start, the odometry message, error diagnosis.
+"""What both grading modes share on the grader's side: the clock's start, error diagnosis.
 
-This module imports nothing beyond the standard library and :mod:`turtlesim2d.model`'s
-dependencies, so that it loads in the in-process child, in the ``--ros`` simulator node
-(Debian's Python and numpy 1.24) and in the parent alike.
+The topics and the odometry message are the channel's (:mod:`turtlesim2d.runtime.channel`).
+This module imports only the standard library, so that it loads in the ``--ros`` simulator
+node (Debian's Python) too.
 """
 
 from __future__ import annotations
 
-import math
 import re
-from typing import Any
 
 __all__ = [
     "CLOCK_OFFSET_NS",
-    "CMD_VEL_TOPICS",
     "COAST_S",
     "GRACE_S",
     "NS",
-    "ODOM_TOPICS",
-    "RESET_TOPICS",
     "STEP_NS",
     "diagnose",
-    "fill_odometry",
-    "normalize_topic",
     "parse_exception_line",
     "python2_markers",
     "traceback_tail",
@@ -42,83 +35,6 @@ COAST_S = 3.0
 
 #: Simulated time a script may run on after the shutdown at the time limit (s).
 GRACE_S = 10.0
-
-#: Topics the simulator subscribes to (without the leading slash): TurtleBot3 and TurtleBot2.
-CMD_VEL_TOPICS = ("cmd_vel", "cmd_vel_mux/input/navi")
-RESET_TOPICS = ("reset", "mobile_base/commands/reset_odometry")
-ODOM_TOPICS = ("odom",)
-
-# gazebo_ros_diff_drive's covariances (publishOdometry), diagonal entries 0, 7, 14, 21, 28, 35.
-_COVARIANCE = [0.0] * 36
-for _i, _c in zip((0, 7, 14, 21, 28, 35), (1e-5, 1e-5, 1e12, 1e12, 1e12, 1e-3), strict=True):
-    _COVARIANCE[_i] = _c
-
-
-def normalize_topic(name: str) -> str:
-    """Return a topic name without its leading slashes.
-
-    Parameters
-    ----------
-    name : str
-        A topic name as a script gives it (``"/cmd_vel"``, ``"cmd_vel"``).
-
-    Returns
-    -------
-    str
-        The name relative to the root namespace.
-
-    Examples
-    --------
-    >>> normalize_topic("/cmd_vel_mux/input/navi")
-    'cmd_vel_mux/input/navi'
-    """
-    return str(name).strip().lstrip("~").lstrip("/")
-
-
-def fill_odometry(msg: Any, odom: Any, *, seq: int, offset_ns: int, time_class: type) -> Any:
-    """Fill a ``nav_msgs/Odometry`` message as gazebo_ros_diff_drive publishes it.
-
-    Parameters
-    ----------
-    msg : nav_msgs.msg.Odometry
-        A fresh message (the real class or the stand-in's).
-    odom : turtlesim2d.model.Odometry
-        The simulator's odometry.
-    seq : int
-        Header sequence number.
-    offset_ns : int
-        ROS time of simulated time 0 (ns).
-    time_class : type
-        ``rospy.Time`` (real or stand-in), for the header stamp.
-
-    Returns
-    -------
-    nav_msgs.msg.Odometry
-        ``msg``, filled: frame ``odom``, child ``base_footprint``, the pose with its yaw as a
-        quaternion, the body twist, the plugin's covariances.
-    """
-    stamp = odom.stamp_ns + offset_ns
-    h = msg.header
-    h.seq = seq
-    h.stamp = time_class(stamp // NS, stamp % NS)
-    h.frame_id = "odom"
-    msg.child_frame_id = "base_footprint"
-    p = msg.pose.pose
-    p.position.x = odom.x
-    p.position.y = odom.y
-    p.position.z = 0.0
-    half = 0.5 * odom.theta
-    p.orientation.x = 0.0
-    p.orientation.y = 0.0
-    p.orientation.z = math.sin(half)
-    p.orientation.w = math.cos(half)
-    msg.pose.covariance = list(_COVARIANCE)
-    t = msg.twist.twist
-    t.linear.x = odom.v
-    t.angular.z = odom.omega
-    msg.twist.covariance = list(_COVARIANCE)
-    return msg
-
 
 _PY2_SOURCE = (
     (re.compile(r"^\s*print\s+[^\s(=.,)\]]", re.M), "a print statement (print x)"),

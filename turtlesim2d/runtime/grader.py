@@ -10,8 +10,10 @@ in a folder and :func:`folder_table` prints the summary.
 
 from __future__ import annotations
 
+import errno
 import json
 import math
+import signal
 import textwrap
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,14 +25,8 @@ from turtlesim2d.assignment import TIME_LIMIT
 from turtlesim2d.errors import InputError
 from turtlesim2d.grading import Grade, grade
 from turtlesim2d.model import PROFILES, get_profile
-from turtlesim2d.runtime.common import (
-    CMD_VEL_TOPICS,
-    COAST_S,
-    ODOM_TOPICS,
-    RESET_TOPICS,
-    parse_exception_line,
-    traceback_tail,
-)
+from turtlesim2d.runtime.channel import CMD_VEL_TOPICS, ODOM_TOPICS, RESET_TOPICS
+from turtlesim2d.runtime.common import COAST_S, diagnose, parse_exception_line, traceback_tail
 from turtlesim2d.runtime.runs import RawRun, run_inprocess
 from turtlesim2d.trajectory import Trajectory, load_csv, save_csv
 
@@ -51,6 +47,11 @@ STATUSES = {
     "import_error": "failed to import a module",
     "timed_out": "shut down at the time limit",
     "killed": "killed",
+    "memory_limit": "stopped at its memory limit",
+    "cpu_limit": "stopped at its CPU-time limit",
+    "disk_limit": "stopped at its disk limit",
+    "output_limit": "stopped at its output limit",
+    "process_limit": "stopped at its process limit",
     "no_report": "ended without a report",
 }
 
@@ -109,13 +110,20 @@ class ScriptResult:
     notes : list of str
         Other facts worth knowing (topics nobody listens to, callback errors, ...).
     stdout : str
-        The script's output (the last 20 000 characters).
+        The script's standard output (its first and last part).
     stderr : str
         Its standard error (likewise).
     wall_time : float
         Wall time of the run (s).
     details : dict
         The raw report of the run.
+    output : str
+        Its stdout and stderr as they came, interleaved (``rospy.log*`` lines among them;
+        the first and the last part, :attr:`turtlesim2d.runtime.sandbox.Limits.output`).
+    output_bytes : int
+        How much it printed in all (bytes).
+    sandbox : dict
+        What confined it: :func:`turtlesim2d.runtime.sandbox.describe`.
     """
 
     script: Path
@@ -142,6 +150,27 @@ class ScriptResult:
     stderr: str = ""
     wall_time: float = 0.0
     details: dict[str, Any] = field(default_factory=dict)
+    output: str = ""
+    output_bytes: int = 0
+    sandbox: dict[str, Any] = field(default_factory=dict)
+
+    def output_tail(self, lines: int = 20, chars: int = 4000) -> str:
+        """Return the last lines of the script's output (stdout and stderr, as they came).
+
+        Parameters
+        ----------
+        lines : int
+            How many lines.
+        chars : int
+            At most this many characters from the end are looked at.
+
+        Returns
+        -------
+        str
+            The lines, joined.
+        """
+        text = self.output[-chars:]
+        return "\n".join(text.rstrip("\n").splitlines()[-lines:])
 
     @property
     def verdict(self) -> str:
@@ -180,6 +209,9 @@ class ScriptResult:
             traceback=self.traceback,
             notes=list(self.notes),
             wall_time=float(self.wall_time),
+            output=self.output_tail(lines=40),
+            output_bytes=int(self.output_bytes),
+            sandbox=self.sandbox,
             ground_truth_samples=len(self.truth),
             script_trajectory=None
             if self.script_trajectory is None
@@ -235,6 +267,13 @@ class ScriptResult:
             )
         )
         lines.extend(_wrap(f"note: {n}") for n in self.notes)
+        if self.sandbox:
+            lines.append(_wrap(f"sandbox: {sandbox_summary(self.sandbox)}"))
+        tail = self.output_tail()
+        if tail.strip():
+            size = f"{self.output_bytes} bytes" if self.output_bytes else "its output"
+            lines.append(f"its output (last lines of {size}):")
+            lines.extend("  | " + ln for ln in tail.splitlines())
         return "\n".join(lines)
 
     def __str__(self) -> str:
@@ -263,6 +302,10 @@ class ScriptResult:
             own = out / f"{stem}.trajectory.csv"
             own.write_text(self.script_csv)
             written.append(own)
+        if self.output:
+            printed = out / f"{stem}.output.txt"
+            printed.write_text(self.output)
+            written.append(printed)
         js = out / f"{stem}.json"
         js.write_text(json.dumps(self.to_dict(), indent=2, allow_nan=False) + "\n")
         written.append(js)
@@ -305,6 +348,36 @@ class ScriptResult:
         fig.savefig(out, dpi=110, bbox_inches="tight")
         plt.close(fig)
         return out
+
+
+def sandbox_summary(sandbox: dict[str, Any]) -> str:
+    """Return one line: what confined a script, and what could not be had.
+
+    Parameters
+    ----------
+    sandbox : dict
+        :func:`turtlesim2d.runtime.sandbox.describe`.
+
+    Returns
+    -------
+    str
+        E.g. ``"Landlock ABI 7; network: none; PID namespace; seccomp; 2 GiB, 300 s CPU"``.
+    """
+    fs = sandbox.get("filesystem", {}).get("by") or "no filesystem confinement"
+    net = sandbox.get("network", {})
+    procs = sandbox.get("processes", {}).get("by", "")
+    parts = [
+        f"files: {fs}",
+        f"network: {net.get('allowed')} ({', '.join(net.get('by') or ['not confined'])})",
+        f"processes: {procs.split(' (')[0]}",
+        f"syscalls: {sandbox.get('syscalls', {}).get('by') or 'not filtered'}",
+        f"memory {sandbox.get('memory', {}).get('bytes', 0) / 2**30:g} GiB, "
+        f"CPU {sandbox.get('cpu', {}).get('seconds', 0):g} s",
+    ]
+    missing = sandbox.get("missing") or []
+    if missing:
+        parts.append("NOT in force: " + "; ".join(missing))
+    return "; ".join(parts)
 
 
 def _wrap(text: str) -> str:
@@ -364,25 +437,75 @@ def _topic_notes(info: dict[str, Any]) -> list[str]:
     return notes
 
 
+#: Statuses of a script stopped at one of its box's limits, and what to tell the student.
+LIMIT_STATUSES = {
+    "memory_limit": "it used more memory than the box allows",
+    "cpu_limit": "it used more CPU time than the box allows",
+    "disk_limit": "it wrote more to disk than the box allows",
+    "output_limit": "it printed more than the box allows",
+    "process_limit": "it started more processes at once than the box allows",
+}
+
+
+def _exception(info: dict[str, Any], source: str | None) -> dict[str, Any] | None:
+    """Return the script's exception with its diagnosis (its account, or --ros's stderr)."""
+    exc = info.get("exception") or None
+    if exc is None:
+        return None
+    exc = dict(exc)
+    if "tail" not in exc:
+        exc["tail"] = traceback_tail(str(exc.get("text") or exc.get("message") or ""))
+    if "diagnosis" not in exc:
+        message = str(exc.get("message") or "")
+        exc["diagnosis"] = diagnose(str(exc.get("type", "")), message, source,
+                                    ros=info.get("mode") == "ros")
+    return exc
+
+
+def _stopped(stopped: str, where: str | None) -> tuple[str, str, None]:
+    """Status and problem of a run the box or the grader ended."""
+    kind, _, detail = stopped.partition(": ")
+    at = f" (it was at {where})" if where else ""
+    if kind in LIMIT_STATUSES:
+        return kind, f"{LIMIT_STATUSES[kind]}: {detail}{at}", None
+    if kind == "protocol":
+        return "killed", f"it broke the grading channel ({detail}); its run ends there", None
+    if kind == "grace":
+        return "killed", f"{detail}{at}", None
+    return "killed", f"{stopped}{at}", None
+
+
 def _classify(raw: RawRun, source: str | None) -> tuple[str, str | None, str | None]:
     """Status, problem sentence and traceback tail of a run."""
     info = raw.info
     st = info.get("status")
-    exc = info.get("exception") or None
+    where = info.get("hung_at")
+    if info.get("stopped"):
+        return _stopped(str(info["stopped"]), where)
+    sig = info.get("process_signal")
+    if sig is not None and st != "killed":
+        if sig == getattr(signal, "SIGXCPU", -1):
+            return "cpu_limit", f"{LIMIT_STATUSES['cpu_limit']} (SIGXCPU)", None
+        return "killed", (
+            f"its process was ended by {_signal_name(sig)}, sent by itself or by a process "
+            "it started (the grader sent none)"
+        ), None
+    exc = _exception(info, source)
     if st == "killed":
         why = info.get("killed") or "it did not stop"
-        where = info.get("hung_at")
         return "killed", f"{why}" + (f" (it was at {where})" if where else ""), None
     if st == "internal_error":
         tail = (exc or {}).get("tail")
         return "no_report", f"the grader failed: {(exc or {}).get('message')}", tail
-    if st is None or not info.get("final", True):
+    if st is None:
+        code = info.get("process_exit_code", raw.returncode)
+        if code == 0:
+            return "finished", None, None
         tail = traceback_tail(raw.stderr) if raw.stderr.strip() else None
-        code = raw.returncode if raw.returncode is not None else info.get("exit_code")
         return "no_report", (
-            "the run ended without a final report"
+            "the run ended without the script's own account"
             + (f" (exit status {code})" if code is not None else "")
-            + "; see the script's standard error"
+            + "; see its output"
         ), tail
     if st == "syntax_error":
         return "syntax_error", (exc or {}).get("diagnosis"), (exc or {}).get("tail")
@@ -391,6 +514,12 @@ def _classify(raw: RawRun, source: str | None) -> tuple[str, str | None, str | N
     if st == "exception" and exc is not None:
         tail = exc.get("tail")
         name = exc.get("type", "")
+        if name == "MemoryError":
+            return "memory_limit", f"{LIMIT_STATUSES['memory_limit']} (MemoryError)", tail
+        if exc.get("errno") == errno.EFBIG:
+            return "disk_limit", (
+                "a file it wrote grew past the box's file-size limit (File too large)"
+            ), tail
         if name in ("ModuleNotFoundError", "ImportError") and not info.get("initialized"):
             return "import_error", exc.get("diagnosis"), tail
         if info.get("limit_hit") and name in ("ROSInterruptException", "KeyboardInterrupt"):
@@ -401,6 +530,26 @@ def _classify(raw: RawRun, source: str | None) -> tuple[str, str | None, str | N
     if info.get("limit_hit"):
         return "timed_out", None, None
     return "finished", None, None
+
+
+def _signal_name(sig: int) -> str:
+    try:
+        return signal.Signals(sig).name
+    except ValueError:
+        return f"signal {sig}"
+
+
+def _exit_code(raw: RawRun, status: str) -> int | None:
+    """Return the script's exit status, as its process ended (its account only names it)."""
+    if status == "killed" or status in LIMIT_STATUSES:
+        return None
+    real = raw.returncode
+    said = raw.info.get("exit_code")
+    if real is None or said is None:
+        return real
+    if said == -2 and real == 130:  # an uncaught KeyboardInterrupt, as Python reports it
+        return said
+    return said if isinstance(said, int) and said & 0xFF == real else real
 
 
 def build_result(raw: RawRun, script: Path, profile: str, time_limit: float) -> ScriptResult:
@@ -453,9 +602,7 @@ def build_result(raw: RawRun, script: Path, profile: str, time_limit: float) -> 
     timed_out = bool(info.get("limit_hit")) or t_end > time_limit
     if timed_out and status == "finished":
         status = "timed_out"
-    exit_code = info.get("exit_code") if status != "killed" else None
-    if raw.mode == "ros" and raw.returncode is not None and status not in ("killed",):
-        exit_code = raw.returncode
+    exit_code = _exit_code(raw, status)
     exited = status == "finished" and exit_code == 0 and not timed_out
     g = grade(graded, mission_time=t_end, timed_out=timed_out, time_limit=time_limit, exited=exited)
     notes = _topic_notes(info)
@@ -514,6 +661,9 @@ def build_result(raw: RawRun, script: Path, profile: str, time_limit: float) -> 
         stderr=raw.stderr,
         wall_time=raw.wall_time,
         details={**info, **{k: v for k, v in raw.extra.items() if k != "notes"}},
+        output=raw.output,
+        output_bytes=raw.output_bytes,
+        sandbox=raw.sandbox,
     )
 
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import os
+import select
 import shutil
 import signal
 import socket
@@ -30,12 +31,23 @@ from typing import Any
 
 from turtlesim2d.errors import InputError
 from turtlesim2d.runtime.common import diagnose, parse_exception_line, traceback_tail
-from turtlesim2d.runtime.runs import KIT_ROOT, RawRun, _tail, collect, stop_process_group
+from turtlesim2d.runtime.runs import (
+    KIT_ROOT,
+    OutputCapture,
+    RawRun,
+    read_script_file,
+    remove_scratch,
+    script_env,
+    stop_process_group,
+)
 
 __all__ = ["INSTALL_HINT", "ROS_PYTHON", "free_port", "ros_problem", "run_ros"]
 
 #: Put first on the script's PYTHONPATH: its sitecustomize marks the end of the script's code.
 ROS_SITE = Path(__file__).resolve().parent / "ros_site"
+
+#: What rospy reads besides its Python: its logging configuration.
+ROS_READ = ("/etc/ros",)
 
 #: The Python that has Debian's rospy.
 ROS_PYTHON = "/usr/bin/python3"
@@ -162,8 +174,15 @@ def run_ros(
     wall_limit: float,
     overrides: dict[str, Any] | None = None,
     python: str = ROS_PYTHON,
+    limits: Any = None,
+    submission: Path | None = None,
+    args: list[str] | None = None,
 ) -> RawRun:
     """Run ``script`` once against real ROS 1, the simulator as node ``/gazebo``.
+
+    The master and the node are the grader's (outside the box); the script runs in its
+    box (:mod:`turtlesim2d.runtime.sandbox`), allowed TCP to the master's and the node's
+    ports only.
 
     Parameters
     ----------
@@ -179,6 +198,12 @@ def run_ros(
         Profile options to change.
     python : str
         Interpreter with rospy for the node and the script (Debian's ``/usr/bin/python3``).
+    limits : turtlesim2d.runtime.sandbox.Limits, optional
+        What the script's box may use.
+    submission : pathlib.Path, optional
+        The folder the script may read (default: its own).
+    args : list of str, optional
+        Command-line arguments for the script (``_kp:=4`` and the like).
 
     Returns
     -------
@@ -191,137 +216,206 @@ def run_ros(
     InputError
         If ROS is not installed (the message says how to install it).
     """
+    from turtlesim2d.runtime import sandbox
+
     problem = ros_problem(python)
     if problem is not None:
         raise InputError(f"--ros: {problem}")
     start = time.monotonic()
+    limits = limits or sandbox.Limits()
     procs: list[tuple[str, subprocess.Popen]] = []
-    killed_by_guard = None
-    with tempfile.TemporaryDirectory(prefix="turtlesim2d-ros-") as tmp:
-        tmpdir = Path(tmp)
-        out, workdir, ros_home = tmpdir / "out", tmpdir / "work", tmpdir / "ros_home"
-        for d in (out, workdir, ros_home):
-            d.mkdir()
-        port = free_port()
-        env = _ros_env(port, ros_home)
-        node_env = {**env, "PYTHONPATH": str(KIT_ROOT), "PYTHONNOUSERSITE": "1"}
-        # The script's end-of-code marker (ros_site/sitecustomize.py) to the node.
-        end_read, end_write = os.pipe()
-        # The script's acknowledgements of odometry and clock messages to the node.
-        ack_read, ack_write = os.pipe()
-        unclosed = {end_read, end_write, ack_read, ack_write}
-        cfg = {
-            "out": str(out),
-            "profile": profile,
-            "overrides": overrides or {},
-            "time_limit": time_limit,
-            "end_fd": end_read,
-            "ack_fd": ack_read,
+    run_dir = Path(tempfile.mkdtemp(prefix="turtlesim2d-ros-"))
+    out, scratch, ros_home = run_dir / "out", run_dir / "work", run_dir / "ros_home"
+    for d in (out, scratch, ros_home):
+        d.mkdir()
+    port, xmlrpc_port, tcpros_port = free_port(), free_port(), free_port()
+    env = _ros_env(port, ros_home)
+    node_env = {**env, "PYTHONPATH": str(KIT_ROOT), "PYTHONNOUSERSITE": "1"}
+    end_read, end_write = os.pipe()  # the script's end-of-code mark (ros_site) to the node
+    ack_read, ack_write = os.pipe()  # its acknowledgements of odometry and clock
+    out_r, out_w = os.pipe()
+    err_r, err_w = os.pipe()
+    unclosed = {end_read, end_write, ack_read, ack_write, out_r, out_w, err_r, err_w}
+    cfg = {"out": str(out), "profile": profile, "overrides": overrides or {},
+           "time_limit": time_limit, "end_fd": end_read, "ack_fd": ack_read,
+           "xmlrpc_port": xmlrpc_port, "tcpros_port": tcpros_port}
+    (run_dir / "node.json").write_text(json.dumps(cfg))
+    keeper = capture = None
+    report: dict[str, Any] = {}
+    how = "ended"
+    try:
+        master = _start(["rosmaster", "--core", "-p", str(port)], env, run_dir, run_dir / "master")
+        procs.append(("rosmaster", master))
+        uri = env["ROS_MASTER_URI"]
+        _wait_master(uri, master)
+        with xmlrpc.client.ServerProxy(uri) as proxy:
+            proxy.setParam("/turtlesim2d", "/use_sim_time", True)
+        node_py = Path(__file__).resolve().parent / "rosnode.py"
+        node = _start([python, str(node_py), str(run_dir / "node.json")], node_env, run_dir,
+                      run_dir / "node", pass_fds=(end_read, ack_read))
+        procs.append(("simulator node", node))
+        _close(unclosed, end_read, ack_read)
+        _wait_ready(out, node, run_dir)
+        ros_vars = {
+            "ROS_MASTER_URI": uri, "ROS_IP": "127.0.0.1",
+            "ROS_HOME": str(scratch / ".ros"), "ROS_LOG_DIR": str(scratch / ".ros" / "log"),
+            "PYTHONPATH": str(ROS_SITE), "PYTHONNOUSERSITE": "1",
+            "TURTLESIM2D_END_FD": str(end_write), "TURTLESIM2D_ACK_FD": str(ack_write),
         }
-        (tmpdir / "node.json").write_text(json.dumps(cfg))
-        script_proc = None
-        started = time.time()
-        try:
-            master = _start(
-                ["rosmaster", "--core", "-p", str(port)], env, tmpdir, tmpdir / "master"
-            )
-            procs.append(("rosmaster", master))
-            uri = env["ROS_MASTER_URI"]
-            _wait_master(uri, master)
-            with xmlrpc.client.ServerProxy(uri) as proxy:
-                proxy.setParam("/turtlesim2d", "/use_sim_time", True)
-            node_py = Path(__file__).resolve().parent / "rosnode.py"
-            node = _start([python, str(node_py), str(tmpdir / "node.json")], node_env, tmpdir,
-                          tmpdir / "node", pass_fds=(end_read, ack_read))
-            for fd in (end_read, ack_read):
-                os.close(fd)
-                unclosed.discard(fd)
-            procs.append(("simulator node", node))
-            deadline = time.monotonic() + 30.0
-            while not (out / "ready").exists():
-                if node.poll() is not None:
-                    raise RuntimeError(
-                        "the simulator node exited before it was ready:\n"
-                        + traceback_tail(_tail(tmpdir / "node.err"), 8)
-                    )
-                if time.monotonic() > deadline:
-                    raise RuntimeError("the simulator node was not ready within 30 s")
-                time.sleep(0.01)
-            started = time.time()
-            script_env = {**env, "PYTHONPATH": str(ROS_SITE),
-                          "TURTLESIM2D_END_FD": str(end_write),
-                          "TURTLESIM2D_ACK_FD": str(ack_write)}
-            script_proc = _start([python, str(script)], script_env, workdir, tmpdir / "script",
-                                 pass_fds=(end_write, ack_write))
-            for fd in (end_write, ack_write):
-                os.close(fd)
-                unclosed.discard(fd)
-            procs.append(("script", script_proc))
-            (out / "script.tmp").write_text(str(script_proc.pid))
-            os.replace(out / "script.tmp", out / "script.pid")
-            try:
-                script_proc.wait(timeout=wall_limit)
-            except subprocess.TimeoutExpired:
-                killed_by_guard = f"the wall-clock guard ({wall_limit:g} s) stopped it"
-                stop_process_group(script_proc, first=signal.SIGINT, wait=2.0)
-            try:
-                node.wait(timeout=30.0)
-            except subprocess.TimeoutExpired:
-                pass
-        finally:
-            for fd in unclosed:
-                os.close(fd)
-            for _name, p in reversed(procs):
-                first = signal.SIGTERM if _name == "rosmaster" else signal.SIGINT
-                if p.poll() is None:
-                    stop_process_group(p, first=first, wait=2.0)
-                else:
-                    stop_process_group(p, first=signal.SIGKILL, wait=0.5)
-        left = [name for name, p in procs if p.poll() is None]
-        info, truth, csv_text = collect(out, workdir, script, started)
-        info = info or {}
-        stderr = _tail(tmpdir / "script.err")
-        try:
-            source = script.read_text(errors="replace")
-        except OSError:
-            source = None
-        rc = None if script_proc is None else script_proc.returncode
-        if killed_by_guard or info.get("killed"):
-            info["status"] = "killed"
-            info["killed"] = killed_by_guard or info.get("killed")
-            rc = None
-        elif rc is not None and rc != 0:
-            exc = _exception_from_stderr(stderr, source)
-            if exc is not None:
-                info["exception"] = exc
-                info["status"] = "syntax_error" if (
-                    exc["type"] in ("SyntaxError", "IndentationError", "TabError")
-                    and not exc["traceback"]
-                ) else "exception"
-        info["exit_code"] = rc
-        bad = stderr.count("bad callback:")
-        if bad:
-            info["callback_errors"] = bad
-            k = stderr.find("bad callback:")
-            info["callback_error_text"] = stderr[k : k + 2000]
-        node_err = _tail(tmpdir / "node.err")
-        extra: dict[str, Any] = {
-            "lockstep": info.get("lockstep"),
-            "left_running": left,
-            "pids": {name: p.pid for name, p in procs},
-            "port": port,
-            "run_dir": str(tmpdir),
-        }
-        if info.get("status") is None and node_err.strip():
-            extra["notes"] = ["the simulator node failed: " + traceback_tail(node_err, 3)]
-        return RawRun(
-            mode="ros",
-            info=info,
-            truth=truth,
-            stdout=_tail(tmpdir / "script.out"),
-            stderr=stderr,
-            returncode=rc,
-            script_csv=csv_text,
-            wall_time=time.monotonic() - start,
-            extra=extra,
+        box = sandbox.Box(
+            argv=(python, str(script), *(args or [])),
+            cwd=str(scratch),
+            env=script_env(scratch, ros_vars),
+            read=(*sandbox.python_paths(python), *ROS_READ, str(ROS_SITE),
+                  str(submission or script.parent)),
+            write=(str(scratch),),
+            tcp_connect=(port, xmlrpc_port, tcpros_port),
+            limits=limits,
+            fds=(end_write, ack_write),
+            stdout=out_w,
+            stderr=err_w,
         )
+        keeper = sandbox.start(box)
+        _close(unclosed, end_write, ack_write, out_w, err_w)
+        capture = OutputCapture(out_r, err_r, keep=limits.output, limit=limits.output_limit,
+                                on_limit=keeper.kill)
+        unclosed -= {out_r, err_r}
+        capture.start()
+        how = _watch_script(keeper, out, start + wall_limit)
+        if how == "wall":
+            keeper.kill(f"the wall-clock guard ({wall_limit:g} s) stopped it")
+        report = keeper.wait(timeout=10.0)
+        try:
+            node.wait(timeout=30.0)
+        except subprocess.TimeoutExpired:
+            pass
+    finally:
+        if keeper is not None and keeper.report is None:
+            keeper.kill("the grader stopped")
+            report = keeper.wait(timeout=5.0)
+        for name, p in reversed(procs):
+            first = signal.SIGTERM if name == "rosmaster" else signal.SIGINT
+            stop_process_group(p, first=first if p.poll() is None else signal.SIGKILL,
+                               wait=2.0 if p.poll() is None else 0.5)
+        _close(unclosed, *list(unclosed))
+    if capture is not None:
+        capture.join(timeout=5.0)
+    left = [name for name, p in procs if p.poll() is None]
+    info = _node_report(out)
+    csv_text = read_script_file(scratch)
+    node_err = _read_text(run_dir / "node.err")
+    described = sandbox.describe(box) if keeper is not None else {}
+    remove_scratch(run_dir)
+    stdout, stderr, both, printed = capture.texts() if capture else ("", "", "", 0)
+    rc = report.get("exit_code")
+    info.update(process_exit_code=rc, process_signal=report.get("signal"),
+                stopped=report.get("stopped"), leftovers=report.get("leftovers"), mode="ros")
+    if info.get("killed") and not info["stopped"]:
+        info["stopped"] = f"grace: {info['killed']}"
+    try:
+        source = script.read_text(errors="replace")
+    except OSError:
+        source = None
+    if rc not in (0, None):
+        exc = _exception_from_stderr(stderr, source)
+        if exc is not None:
+            info["exception"] = exc
+            info["status"] = "syntax_error" if (
+                exc["type"] in ("SyntaxError", "IndentationError", "TabError")
+                and not exc["traceback"]
+            ) else "exception"
+    info["exit_code"] = rc
+    bad = stderr.count("bad callback:")
+    if bad:
+        info["callback_errors"] = bad
+        k = stderr.find("bad callback:")
+        info["callback_error_text"] = stderr[k : k + 2000]
+    extra: dict[str, Any] = {
+        "lockstep": info.get("lockstep"),
+        "left_running": left,
+        "pids": {name: p.pid for name, p in procs} | (
+            {"script": keeper.pid} if keeper is not None and keeper.pid else {}),
+        "port": port,
+        "run_dir": str(run_dir),
+        "keeper": report,
+        "ended": how,
+    }
+    if info.get("t_end") is None and node_err.strip():
+        extra["notes"] = ["the simulator node failed: " + traceback_tail(node_err, 3)]
+    return RawRun(
+        mode="ros",
+        info=info,
+        truth=info.pop("truth", None),
+        stdout=stdout,
+        stderr=stderr,
+        returncode=rc,
+        script_csv=csv_text,
+        wall_time=time.monotonic() - start,
+        extra=extra,
+        output=both,
+        output_bytes=printed,
+        sandbox=described,
+    )
+
+
+def _close(unclosed: set[int], *fds: int) -> None:
+    for fd in fds:
+        if fd in unclosed:
+            os.close(fd)
+            unclosed.discard(fd)
+
+
+def _read_text(path: Path) -> str:
+    try:
+        return path.read_bytes()[-20_000:].decode("utf-8", errors="replace")
+    except OSError:
+        return ""
+
+
+def _wait_ready(out: Path, node: subprocess.Popen, run_dir: Path) -> None:
+    deadline = time.monotonic() + 30.0
+    while not (out / "ready").exists():
+        if node.poll() is not None:
+            raise RuntimeError(
+                "the simulator node exited before it was ready:\n"
+                + traceback_tail(_read_text(run_dir / "node.err"), 8)
+            )
+        if time.monotonic() > deadline:
+            raise RuntimeError("the simulator node was not ready within 30 s")
+        time.sleep(0.01)
+
+
+def _watch_script(keeper: Any, out: Path, deadline: float) -> str:
+    """Tell the node the script's pid once the box has it; wait for the box's end."""
+    told = False
+    while keeper.report is None:
+        left = deadline - time.monotonic()
+        if left <= 0:
+            return "wall"
+        select.select([keeper.fileno()], [], [], min(left, 0.2))
+        keeper.read()
+        if keeper.pid is not None and not told:
+            (out / "script.tmp").write_text(str(keeper.pid))
+            os.replace(out / "script.tmp", out / "script.pid")
+            told = True
+        if keeper.proc.poll() is not None and keeper.report is None:
+            keeper.read()
+            break
+    return "ended"
+
+
+def _node_report(out: Path) -> dict[str, Any]:
+    """Read the node's result.json and truth.npz (the grader's folder: out of the box)."""
+    info: dict[str, Any] = {}
+    try:
+        info = json.loads((out / "result.json").read_text())
+    except (OSError, ValueError):
+        info = {}
+    try:
+        import numpy as np
+
+        with np.load(out / "truth.npz") as data:
+            info["truth"] = {k: np.array(data[k]) for k in data.files}
+    except (OSError, ValueError):
+        info["truth"] = None
+    return info

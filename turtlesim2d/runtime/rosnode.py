@@ -398,16 +398,8 @@ class SimNode:
         from std_msgs.msg import Empty
 
         from turtlesim2d.model import Burger
-        from turtlesim2d.runtime.common import (
-            CLOCK_OFFSET_NS,
-            CMD_VEL_TOPICS,
-            COAST_S,
-            GRACE_S,
-            NS,
-            RESET_TOPICS,
-            STEP_NS,
-            fill_odometry,
-        )
+        from turtlesim2d.runtime.channel import CMD_VEL_TOPICS, RESET_TOPICS, fill_odometry
+        from turtlesim2d.runtime.common import CLOCK_OFFSET_NS, COAST_S, GRACE_S, NS, STEP_NS
 
         orig = tp._configure_pub_socket
         tp._configure_pub_socket = lambda sock, nodelay: orig(sock, True)
@@ -423,7 +415,11 @@ class SimNode:
 
         cfg = self.cfg
         self.sim = sim = Burger(cfg["profile"], **cfg.get("overrides", {}))
-        rospy.init_node("gazebo", disable_signals=True, disable_rostime=True)
+        # Fixed ports, chosen by the grader: the script's box may connect to these only.
+        rospy.init_node("gazebo", disable_signals=True, disable_rostime=True,
+                        xmlrpc_port=int(cfg.get("xmlrpc_port", 0)),
+                        tcpros_port=int(cfg.get("tcpros_port", 0)))
+        self._ignore_remote_shutdown()
         self.master = xmlrpc.client.ServerProxy(os.environ["ROS_MASTER_URI"])
         clock_pub = rospy.Publisher("/clock", Clock, queue_size=None)
         odom_pub = rospy.Publisher("odom", Odometry, queue_size=None)
@@ -475,8 +471,9 @@ class SimNode:
                 messages = sim.advance_to(sim.time_ns + STEP_NS)
             for odom in messages:
                 seq += 1
-                odom_pub.publish(fill_odometry(Odometry(), odom, seq=seq,
-                                               offset_ns=CLOCK_OFFSET_NS, time_class=rospy.Time))
+                odom_pub.publish(fill_odometry(
+                    Odometry(), odom.stamp_ns, (odom.x, odom.y, odom.theta), (odom.v, odom.omega),
+                    seq=seq, offset_ns=CLOCK_OFFSET_NS, time_class=rospy.Time))
             if messages and self.take_odometry(pid, odom_pub) == "ended":
                 self.note("the script's code ended")
                 break
@@ -512,8 +509,8 @@ class SimNode:
                         f"it was still running {GRACE_S:g} s (simulated) after the SIGINT at "
                         "the time limit"
                     )
-                    try:
-                        os.killpg(pid, signal.SIGKILL)
+                    try:  # the box's first process: its namespace, or the keeper, ends the rest
+                        os.kill(pid, signal.SIGKILL)
                     except (ProcessLookupError, PermissionError):
                         pass
                     break
@@ -528,6 +525,18 @@ class SimNode:
         with self.lock:
             sim.advance_to(t_end + round(COAST_S * NS))
         self.write(t_end, final=True, wall=time.monotonic() - wall0)
+
+    def _ignore_remote_shutdown(self) -> None:
+        """Refuse the XML-RPC ``shutdown`` a script may send this node (rosnode kill)."""
+        from rospy.impl import masterslave
+
+        node = self
+
+        def shutdown(handler: Any, caller_id: str, msg: str = "") -> tuple[int, str, int]:
+            node.note(f"{caller_id} asked the simulator node to shut down ({msg!r}); refused")
+            return 1, "the simulator does not shut down on request", 0
+
+        masterslave.ROSHandler.shutdown = shutdown
 
     def write(self, t_end: int, *, final: bool, wall: float) -> None:
         import numpy as np

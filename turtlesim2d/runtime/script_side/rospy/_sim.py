@@ -10,8 +10,10 @@ script threads the clock moves only when every thread waits; a thread that neith
 nor calls rospy for :data:`STALL_WALL` seconds of wall time is stepped over (counted in
 ``stall_steps``: the only source of non-determinism).
 
-The runner (:mod:`turtlesim2d.runtime.child`) configures :data:`world` before the script
-starts and reads the robot's ground truth from it afterwards.
+The robot is not here: the world holds the script's end of the grading channel
+(:mod:`_turtlesim2d_link`), and each step of the clock is a request to the grader's
+simulator, which answers with the odometry of the step. The runner
+(``script_side/boot.py``) connects the world before the script starts.
 """
 
 import math
@@ -20,13 +22,12 @@ import threading
 import time
 import traceback
 
-from turtlesim2d.runtime.common import (
-    CMD_VEL_TOPICS,
-    ODOM_TOPICS,
-    RESET_TOPICS,
-    fill_odometry,
-)
-from turtlesim2d.runtime.common import normalize_topic as normalize
+from _turtlesim2d_link import channel
+
+CMD_VEL_TOPICS = channel.CMD_VEL_TOPICS
+RESET_TOPICS = channel.RESET_TOPICS
+ODOM_TOPICS = channel.ODOM_TOPICS
+normalize = channel.normalize_topic
 
 NS = 1_000_000_000
 INF = math.inf
@@ -59,7 +60,9 @@ class World:
     def __init__(self):
         self.lock = threading.RLock()
         self.cond = threading.Condition(self.lock)
-        self.sim = None
+        self.link = None  # the grading channel, once connected
+        self.time_ns = 0
+        self.next_update_ns = 0
         self.offset_ns = 0
         self.limit_ns = None
         self.grace_ns = 10 * NS
@@ -70,7 +73,6 @@ class World:
         self.shutdown_reason = None
         self.client_hooks = []
         self.limit_hit = False
-        self.on_limit = None  # callback of the runner: snapshot the ground truth
         self.on_kill = None  # callback of the runner: report and exit
         self.internal = set()  # idents of the runner's own threads
         self.sleepers = {}
@@ -104,21 +106,23 @@ class World:
         self._time_class = None
 
     # -- set-up by the runner -------------------------------------------------------
-    def configure(self, sim, *, offset_ns, limit_ns, grace_ns):
-        """Attach the simulator and the time limit (sim time, ns)."""
-        self.sim = sim
-        self.offset_ns = int(offset_ns)
-        self.limit_ns = None if limit_ns is None else int(limit_ns)
-        self.grace_ns = int(grace_ns)
+    def connect(self, link):
+        """Attach the grading channel: the clock's start, the time limit and its grace."""
+        self.link = link
+        self.offset_ns = link.offset_ns
+        self.limit_ns = link.limit_ns
+        self.grace_ns = link.grace_ns
+        self.time_ns = link.now_ns
+        self.next_update_ns = link.next_ns
 
     @property
     def now_ns(self):
         """Simulated time since the script started (ns)."""
-        return self.sim.time_ns
+        return self.time_ns
 
     def ros_now_ns(self):
         """ROS time (ns): simulated time plus the clock's start offset."""
-        return self.sim.time_ns + self.offset_ns
+        return self.time_ns + self.offset_ns
 
     def note(self, text):
         """Record an event for the report (first few of each kind)."""
@@ -215,41 +219,38 @@ class World:
 
     def _step(self):
         """Move the clock to the next event: an odometry update, a timer, a wake-up, the limit."""
-        sim = self.sim
+        if self.link is None:
+            raise RuntimeError("the stand-in rospy's clock runs only under `turtlesim2d grade`")
         self.last_progress = time.monotonic()
         if self.latched:
             self._connect_latched()
-        target = min(self.sleepers.values(), default=INF)
-        nxt = sim.next_update_ns
-        if nxt < target:
-            target = nxt
+        event = min(self.sleepers.values(), default=INF)
         for timer in self.timers:
-            if timer.next_ns < target:
-                target = timer.next_ns
+            if timer.next_ns < event:
+                event = timer.next_ns
         limit = self.limit_ns
         if limit is not None:
-            if not self.limit_hit and limit < target:
-                target = limit
-            elif self.limit_hit and limit + self.grace_ns < target:
-                target = limit + self.grace_ns
-        target = max(int(target), sim.time_ns)
-        messages = sim.advance_to(target)
-        for odom in messages:
-            self._deliver(odom)
+            if not self.limit_hit and limit < event:
+                event = limit
+            elif self.limit_hit and limit + self.grace_ns < event:
+                event = limit + self.grace_ns
+        if event != INF:
+            event = max(int(event), self.time_ns)
+        target = max(min(self.next_update_ns, event), self.time_ns)
+        self.time_ns, self.next_update_ns, flags, records = self.link.step(int(target), event)
+        for record in records:
+            self._deliver(record)
         if self.timers:
             self._fire_timers()
-        if limit is not None:
-            if not self.limit_hit and sim.time_ns >= limit:
-                self._time_limit()
-            elif self.limit_hit and sim.time_ns >= limit + self.grace_ns:
-                self._kill("it was still running 10 s (simulated) after the shutdown at the limit")
+        if flags & channel.FLAG_LIMIT and not self.limit_hit:
+            self._time_limit()
+        elif flags & channel.FLAG_KILL:
+            self._kill("it was still running 10 s (simulated) after the shutdown at the limit")
 
     # -- the time limit ---------------------------------------------------------------
     def _time_limit(self):
         self.limit_hit = True
         self.note("time limit reached: shutting the script down as rospy does on SIGINT")
-        if self.on_limit is not None:
-            self.on_limit()
         if not self.initialized:
             # No rospy signal handler: SIGINT raises KeyboardInterrupt in the script.
             raise KeyboardInterrupt
@@ -350,13 +351,13 @@ class World:
                     self.bad_commands.append((self.now_ns / NS, v, w))
                 self.note(f"cmd_vel with a non-finite value ({v}, {w}) ignored")
                 return
-            self.sim.command(v, w)
+            self.link.command(v, w)
             self.commands += 1
             self.last_command = (v, w)
             if self.first_command_ns is None:
                 self.first_command_ns = self.now_ns
         elif t in RESET_TOPICS and data_class._type == "std_msgs/Empty":
-            self.sim.reset()
+            self.link.reset()
             self.resets += 1
 
     def _connect_latched(self):
@@ -369,26 +370,27 @@ class World:
                 self.note(f"latched message on /{t} dropped: {exc}")
 
     # -- odometry to the script ----------------------------------------------------------
-    def _make_odometry(self, odom):
+    def _make_odometry(self, record):
         if self._odom_class is None:
             from nav_msgs.msg import Odometry
             from rospy.rostime import Time
 
             self._odom_class, self._time_class = Odometry, Time
         self.seq += 1
-        return fill_odometry(
-            self._odom_class(), odom, seq=self.seq, offset_ns=self.offset_ns,
-            time_class=self._time_class,
+        stamp, x, y, theta, v, omega = record
+        return channel.fill_odometry(
+            self._odom_class(), stamp, (x, y, theta), (v, omega), seq=self.seq,
+            offset_ns=self.offset_ns, time_class=self._time_class,
         )
 
-    def _deliver(self, odom):
+    def _deliver(self, record):
         targets = [
             s for s in self.subs
             if s.alive and s.topic in ODOM_TOPICS and s.data_class._type == "nav_msgs/Odometry"
         ]
         if not targets:
             return
-        msg = self._make_odometry(odom)
+        msg = self._make_odometry(record)
         me = threading.get_ident()
         if self.delivering is not None:
             self.pending.append((msg, targets))

@@ -283,7 +283,7 @@ def _emit(level, msg, args):
         except TypeError:
             msg = f"{msg} {args}"
     world = _sim.world
-    stamp = world.ros_now_ns() / _sim.NS if world.sim is not None else 0.0
+    stamp = world.ros_now_ns() / _sim.NS if world.link is not None else 0.0
     stream = sys.stdout if level <= INFO else sys.stderr
     print(f"[{_LEVEL_NAMES[level]}] [{stamp:.6f}]: {msg}", file=stream)
 

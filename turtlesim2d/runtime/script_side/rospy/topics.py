@@ -76,7 +76,7 @@ class Publisher(Topic):
         # rospy connects a new publisher to its subscribers a moment after it is made: what
         # it publishes before the clock has moved on is lost (a latched one keeps its last).
         world = _sim.world
-        self._created_ns = world.now_ns if world.sim is not None else 0
+        self._created_ns = world.now_ns
         self._latch = bool(latch)
         if queue_size is None:
             warnings.warn(
