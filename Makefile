@@ -5,7 +5,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: venv demo test lint lab report bench clean
+.PHONY: venv demo test test-unprivileged lint lab report bench clean
 
 venv: $(STAMP)
 
@@ -25,6 +25,19 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest
 	$(BIN)/ruff check turtlesim2d tests $(wildcard benchmarks)
+
+# The grading runtime's tests (the hostile submissions among them) once more as an
+# unprivileged user, the path a student's or a TA's laptop takes (CI runs as root).
+# Needs root: makes the throwaway account $(TEST_USER) the first time.
+TEST_USER ?= tsgrader
+test-unprivileged: $(STAMP)
+	id -u $(TEST_USER) >/dev/null 2>&1 || useradd --create-home --shell /bin/sh $(TEST_USER)
+	@# the venv's interpreter may live under /root (pyenv): let the account reach it
+	case "$$(readlink -f $(BIN)/python)" in /root/*) chmod o+x /root ;; esac
+	runuser -u $(TEST_USER) -- sh -c 'cd "$(CURDIR)" && h=$$(mktemp -d) && \
+		mkdir -p $$h/numba $$h/mpl && HOME=$$h NUMBA_CACHE_DIR=$$h/numba MPLCONFIGDIR=$$h/mpl \
+		$(BIN)/python -m pytest -p no:cacheprovider -q \
+		tests/test_hostile.py tests/test_runtime.py tests/test_runtime_ros.py'
 
 # The notebooks in JupyterLab, served from the kit's folder (so ../figures resolves).
 lab: $(STAMP)

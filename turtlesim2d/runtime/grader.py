@@ -13,8 +13,12 @@ from __future__ import annotations
 import errno
 import json
 import math
+import shutil
 import signal
+import tempfile
 import textwrap
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -679,6 +683,19 @@ def _check_script(path: str | Path) -> Path:
     return p.resolve()
 
 
+def _check_args(args: Any) -> list[str]:
+    if args is None:
+        return []
+    if isinstance(args, str) or not all(isinstance(a, str) for a in args):
+        raise InputError(
+            f"args must be a list of strings such as ['_kp:=4', '_kd:=1'], not {args!r}"
+        )
+    bad = [a for a in args if "\0" in a]
+    if bad:
+        raise InputError(f"an argument holds a NUL character: {bad[0]!r}")
+    return list(args)
+
+
 def grade_script(
     path: str | Path,
     *,
@@ -688,6 +705,9 @@ def grade_script(
     wall_limit: float = WALL_LIMIT,
     outdir: str | Path | None = None,
     faults: Any = None,
+    args: list[str] | tuple[str, ...] | None = None,
+    limits: Any = None,
+    submission: str | Path | None = None,
     **overrides: Any,
 ) -> ScriptResult:
     """Run a student's script unmodified against the simulated robot and grade it.
@@ -711,6 +731,15 @@ def grade_script(
         If given, :meth:`ScriptResult.save` writes the files there.
     faults : turtlesim2d.faults.Faults, optional
         Faults the simulated robot suffers (e.g. seeded odometry noise); in-process only.
+    args : list of str, optional
+        The script's command-line arguments, as ``rosrun`` passes them: ROS 1 private
+        parameters (``["_kp:=4", "_kd:=1"]``, read with ``rospy.get_param("~kp")``),
+        remappings (``cmd_vel:=/other``) and the script's own arguments.
+    limits : turtlesim2d.runtime.sandbox.Limits, optional
+        What the script's box may use (memory, CPU, files, output, processes).
+    submission : str or pathlib.Path, optional
+        The folder the script may read, helper modules included (default: its own
+        folder; :func:`grade_folder` gives each script of a shared folder a private copy).
     **overrides
         Profile options to change (see :func:`turtlesim2d.model.get_profile`).
 
@@ -741,14 +770,17 @@ def grade_script(
         if ros:
             raise InputError("faults are simulated in-process only: leave out ros=True")
         faults = None if faults.is_nominal else faults.to_dict()
+    args = _check_args(args)
+    common = {"profile": profile, "time_limit": float(time_limit),
+              "wall_limit": float(wall_limit), "overrides": overrides, "limits": limits,
+              "submission": None if submission is None else Path(submission).resolve(),
+              "args": args}
     if ros:
         from turtlesim2d.runtime.ros import run_ros
 
-        raw = run_ros(script, profile=profile, time_limit=float(time_limit),
-                      wall_limit=float(wall_limit), overrides=overrides)
+        raw = run_ros(script, **common)
     else:
-        raw = run_inprocess(script, profile=profile, time_limit=float(time_limit),
-                            wall_limit=float(wall_limit), overrides=overrides, faults=faults)
+        raw = run_inprocess(script, faults=faults, **common)
     result = build_result(raw, script, profile, float(time_limit))
     if outdir is not None:
         result.save(outdir)
@@ -830,18 +862,39 @@ def grade_folder(
     InputError
         If the folder holds no script that uses rospy, or an option is bad.
     """
-    root = Path(folder)
+    root = Path(folder).resolve()
     scripts = find_scripts(root)
     if not scripts:
         raise InputError(f"{root}: no Python script that uses rospy was found in this folder")
     results = []
     for s in scripts:
         sub = None if outdir is None else Path(outdir) / s.parent.relative_to(root)
-        results.append(
-            grade_script(s, ros=ros, profile=profile, time_limit=time_limit,
-                         wall_limit=wall_limit, outdir=sub, **overrides)
-        )
+        with _own_submission(root, s) as (script, submission):
+            result = grade_script(script, ros=ros, profile=profile, time_limit=time_limit,
+                                  wall_limit=wall_limit, submission=submission, **overrides)
+        result.script = s
+        if sub is not None:
+            result.save(sub)
+        results.append(result)
     return results
+
+
+@contextmanager
+def _own_submission(root: Path, script: Path) -> Iterator[tuple[Path, Path]]:
+    """Yield ``(script, the folder it may read)``: its own submission, never a neighbour's.
+
+    A script in a subfolder of the graded folder (``alice/closed_loop.py``, as Gradescope
+    exports them) may read that subfolder, its own submission. A script lying loose in the
+    graded folder beside others (``alice.py``, ``bob.py``) runs from a private copy.
+    """
+    rel = script.relative_to(root)
+    if len(rel.parts) > 1:
+        yield script, root / rel.parts[0]
+        return
+    with tempfile.TemporaryDirectory(prefix="turtlesim2d-sub-") as tmp:
+        copy = Path(tmp) / script.name
+        shutil.copyfile(script, copy)
+        yield copy, Path(tmp)
 
 
 def folder_table(results: list[ScriptResult], root: str | Path | None = None) -> str:

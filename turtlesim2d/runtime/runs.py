@@ -418,7 +418,7 @@ def run_inprocess(
         cfg = {"fd": theirs.fileno(), "script": str(script), "wall_limit": wall_limit,
                "args": list(args or [])}
         box = sandbox.Box(
-            argv=(python, "-I", str(SCRIPT_SIDE / "boot.py"), json.dumps(cfg)),
+            argv=(python, "-I", "-u", str(SCRIPT_SIDE / "boot.py"), json.dumps(cfg)),
             cwd=str(scratch),
             env=script_env(scratch),
             read=(*sandbox.python_paths(python), str(SCRIPT_SIDE), str(CHANNEL_PY),
@@ -445,7 +445,7 @@ def run_inprocess(
         finally:
             _unpin(pinned)
         reasons = {"wall": f"the wall-clock guard ({wall_limit:g} s) stopped it",
-                   "violation": f"protocol: it broke the grading channel ({sim.violation})",
+                   "violation": f"protocol: {sim.violation}",
                    "killed": sim.killed}
         if how in reasons:
             keeper.kill(reasons[how])

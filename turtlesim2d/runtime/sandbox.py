@@ -59,6 +59,10 @@ __all__ = [
 MiB = 1 << 20
 GiB = 1 << 30
 
+#: Exit status of a box that could not be made (the script did not run), and what it says.
+EXIT_REFUSED = 126
+REFUSED = "turtlesim2d sandbox: cannot confine the script:"
+
 #: How often the keeper looks at the box's processes and scratch folder (s).
 WATCH_PERIOD = 0.02
 #: How often it measures the scratch folder (s): a walk of the tree.
@@ -591,77 +595,130 @@ def _seccomp(box: dict[str, Any]) -> None:
 
 
 def _exec(box: dict[str, Any]) -> None:
-    os.chdir(box["cwd"])
-    os.execve(box["argv"][0], box["argv"], box["env"])
+    try:
+        os.chdir(box["cwd"])
+        os.execve(box["argv"][0], box["argv"], box["env"])
+    except BaseException as exc:
+        _refuse(exc)
 
 
 def _confine_and_exec(box: dict[str, Any], caps: dict[str, Any], tell: int) -> None:
     """In the keeper's child: confine, then run the script (never returns).
 
-    ``tell`` is a pipe to the keeper, for the pid of the process that runs the script.
+    ``tell`` is a pipe to the keeper: ``"exec PID"`` (this process becomes the script) or
+    ``"init PID"`` (the script is that namespace init's child). If the box cannot be made,
+    the script is not run: the child says why and exits 126.
     """
     try:
-        # Load the libraries first: finding them runs ldconfig in a child process, which
-        # must not be the new PID namespace's init (its exit would end the namespace); and
-        # once confined, this Python may not be able to read its own library any more.
-        if caps["landlock_abi"] > 0:
-            import landlockpy
-
-            landlockpy.abi_version()
-        if caps["seccomp"] is None:
-            import pyseccomp
-
-            pyseccomp.system_arch()
-        os.setsid()
-        _die_with_parent()
-        null = os.open("/dev/null", os.O_RDONLY)
-        os.dup2(null, 0)
-        os.dup2(int(box["stdout"]), 1)
-        os.dup2(int(box["stderr"]), 2)
-        keep = {0, 1, 2, *(int(fd) for fd in box["fds"])}
-        for fd in keep - {0, 1, 2}:
-            os.set_inheritable(fd, True)
-        for fd in _open_fds():
-            if fd not in keep and fd != tell:  # tell: not inheritable, gone at exec
-                try:
-                    os.close(fd)
-                except OSError:
-                    pass
-        _set_limits(box["limits"])
-        if box.get("cpus") and hasattr(os, "sched_setaffinity"):
-            os.sched_setaffinity(0, set(box["cpus"]))
-        in_namespace = caps["namespaces"] is None
-        if in_namespace:  # under --ros the box shares the loopback with the master
-            uid, gid = os.getuid(), os.getgid()
-            _unshare(_NAMESPACES if box["tcp_connect"] is None else _NAMESPACES & ~_CLONE_NEWNET)
-            _map_ids(uid, gid)
-        if caps["landlock_abi"] > 0:
-            _landlock(box)
-        if caps["seccomp"] is None:
-            _seccomp(box)
-        if in_namespace:
-            # The next child is the PID namespace's init: when it ends, so does every
-            # process of the namespace. This one waits for it and passes its status on.
-            pid = os.fork()
-            if pid == 0:
-                os.close(tell)
-                _die_with_parent()
-                _exec(box)
-            os.write(tell, str(pid).encode())
-            os.close(tell)
-            _, status = os.waitpid(pid, 0)
-            if os.WIFSIGNALED(status):
-                signal.signal(os.WTERMSIG(status), signal.SIG_DFL)
-                os.kill(os.getpid(), os.WTERMSIG(status))
-            os._exit(os.waitstatus_to_exitcode(status) & 0xFF)
-        os.write(tell, str(os.getpid()).encode())
+        in_namespace = _confine(box, caps, tell)
+    except BaseException as exc:
+        _refuse(exc)
+    if not in_namespace:
+        os.write(tell, f"exec {os.getpid()}".encode())
         os.close(tell)
         _exec(box)
-    except BaseException as exc:  # the box could not be made: say so, never run unconfined
+    # The namespace's first process is its init: a small waiter, whose end ends every
+    # process of the namespace. The script is its child, an ordinary process (signals reach
+    # it as anywhere, which they would not reach an init).
+    rd, wr = os.pipe()
+    init = os.fork()
+    if init == 0:
+        os.close(rd)
+        os.close(tell)
+        _init(box, wr)
+    os.close(wr)
+    os.read(rd, 1)  # the script's process is made
+    os.write(tell, f"init {init}".encode())
+    os.close(tell)
+    said = b""
+    while chunk := os.read(rd, 64):
+        said += chunk
+    os.waitpid(init, 0)
+    status = int(said) if said.strip().lstrip(b"-").isdigit() else 0x7F00
+    if os.WIFSIGNALED(status):
+        sig = os.WTERMSIG(status)
+        if sig not in (signal.SIGKILL, signal.SIGSTOP):
+            signal.signal(sig, signal.SIG_DFL)
+        os.kill(os.getpid(), sig)
+    os._exit(os.waitstatus_to_exitcode(status) & 0xFF)
+
+
+def _init(box: dict[str, Any], tell: int) -> None:
+    """Be the namespace's init: run the script, reap its orphans, pass on its status."""
+    _die_with_parent()
+    pid = os.fork()
+    if pid == 0:
+        os.close(tell)
+        _die_with_parent()
+        _exec(box)
+    os.write(tell, b"F")
+    status = 0
+    while True:
         try:
-            os.write(2, f"turtlesim2d sandbox: cannot confine the script: {exc!r}\n".encode())
-        finally:
-            os._exit(126)
+            done, st = os.waitpid(-1, 0)
+        except ChildProcessError:
+            break
+        if done == pid:
+            status = st
+            break
+    os.write(tell, str(status).encode())
+    os._exit(0)  # and with it every process of the namespace
+
+
+def _confine(box: dict[str, Any], caps: dict[str, Any], tell: int) -> bool:
+    """Make the box around this process; return whether it is in its own namespaces."""
+    # Load the libraries first: finding them runs ldconfig in a child process, which must
+    # not be the new PID namespace's init (its exit would end the namespace); and once
+    # confined, this Python may not be able to read its own library any more.
+    if caps["landlock_abi"] > 0:
+        import landlockpy
+
+        landlockpy.abi_version()
+    if caps["seccomp"] is None:
+        import pyseccomp
+
+        pyseccomp.system_arch()
+    os.setsid()  # no terminal: nothing typed into the grader's shell
+    _die_with_parent()
+    null = os.open("/dev/null", os.O_RDONLY)
+    os.dup2(null, 0)
+    os.dup2(int(box["stdout"]), 1)
+    os.dup2(int(box["stderr"]), 2)
+    keep = {0, 1, 2, *(int(fd) for fd in box["fds"])}
+    for fd in keep - {0, 1, 2}:
+        os.set_inheritable(fd, True)
+    for fd in _open_fds():
+        if fd not in keep and fd != tell:  # tell: not inheritable, gone at exec
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+    _set_limits(box["limits"])
+    if box.get("cpus") and hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, set(box["cpus"]))
+    in_namespace = caps["namespaces"] is None
+    if in_namespace:  # under --ros the box shares the loopback with the master
+        uid, gid = os.getuid(), os.getgid()
+        _unshare(_NAMESPACES if box["tcp_connect"] is None else _NAMESPACES & ~_CLONE_NEWNET)
+        _map_ids(uid, gid)
+    if caps["landlock_abi"] > 0:
+        _landlock(box)
+    if caps["seccomp"] is None:
+        _seccomp(box)
+    return in_namespace
+
+
+def _refuse(exc: BaseException) -> None:
+    """Say that the box could not be made, and end: the script never runs unconfined."""
+    try:
+        tb = exc.__traceback__
+        while tb is not None and tb.tb_next is not None:
+            tb = tb.tb_next
+        at = (f" ({Path(tb.tb_frame.f_code.co_filename).name} line {tb.tb_lineno})"
+              if tb is not None else "")
+        os.write(2, f"{REFUSED} {exc!r}{at}\n".encode())
+    finally:
+        os._exit(EXIT_REFUSED)
 
 
 def _open_fds() -> list[int]:
@@ -778,6 +835,25 @@ def _reap() -> None:
         _REAPED[pid] = status
 
 
+def _script_pid(told_r: int, told_w: int, child: int) -> int:
+    """Return the pid of the process that runs the script, as the child tells it."""
+    os.close(told_w)
+    said = b""
+    while select.select([told_r], [], [], 5.0)[0]:
+        chunk = os.read(told_r, 32)
+        if not chunk:
+            break
+        said += chunk
+    os.close(told_r)
+    how, _, number = said.decode(errors="replace").partition(" ")
+    if not number.isdigit():
+        return child
+    if how == "init":  # the script is the namespace init's only child
+        kids = _children(int(number))
+        return kids[0] if kids else int(number)
+    return int(number)
+
+
 def _keeper(policy: dict[str, Any]) -> int:
     """Run one box: start its process confined, watch it, sweep what it leaves."""
     caps = policy["caps"]
@@ -796,16 +872,7 @@ def _keeper(policy: dict[str, Any]) -> int:
                 os.close(fd)
             except OSError:
                 pass
-    # The child says which process runs the script (the namespace's init, or itself).
-    os.close(told_w)
-    said = b""
-    while select.select([told_r], [], [], 5.0)[0]:
-        chunk = os.read(told_r, 32)
-        if not chunk:
-            break
-        said += chunk
-    os.close(told_r)
-    script_pid = int(said) if said.strip().isdigit() else pid
+    script_pid = _script_pid(told_r, told_w, pid)
     _report({"event": "started", "pid": script_pid, "box": pid})
     stopped = None
     peak_procs = peak_disk = 0
