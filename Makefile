@@ -5,7 +5,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: venv demo test test-unprivileged lint lab report bench clean
+.PHONY: venv demo test test-unprivileged lint lab report bench student clean
 
 venv: $(STAMP)
 
@@ -49,6 +49,12 @@ report: $(STAMP)
 	$(BIN)/python -m turtlesim2d.report figures --out figures
 	$(BIN)/python -m turtlesim2d.report pdf notebooks/05_report.ipynb --execute -o ros4_report.pdf
 
+# The student versions of the notebooks with exercises (solutions removed, checks kept) into
+# student/ with otter-grader; the autograder versions stay in build/assign/ (README: "For
+# instructors").
+student: $(STAMP)
+	$(BIN)/python -m turtlesim2d.student build
+
 # The kit against python-control, side by side (not a test): prints and writes
 # benchmarks/results.json. About 1 to 2 minutes, most of it the nbval run of the notebooks.
 bench: $(STAMP)
@@ -58,4 +64,4 @@ lint: $(STAMP)
 	$(BIN)/ruff check .
 
 clean:
-	rm -rf $(VENV) .pytest_cache .ruff_cache
+	rm -rf $(VENV) .pytest_cache .ruff_cache student build/assign

@@ -20,7 +20,7 @@ ends any run, so that no gains can hang it.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -146,6 +146,11 @@ class Navigator:
     wrap_heading : bool, optional
         Wrap the heading error into [-pi, pi) (default). ``False`` reproduces the classic
         bug of seed 4.5 iv: past the +-pi jump of the odometry yaw the robot spins in place.
+    heading_pd : callable, optional
+        Makes the heading PD as ``heading_pd(kp, kd)`` instead of
+        :class:`~turtlesim2d.controller.HeadingController` (or ``Controller`` when
+        ``wrap_heading`` is false): any object with the seed's API (``setPoint``, ``update``,
+        ``set_point``, ``previous_error``), e.g. a student's ``Controller`` (notebook 02).
 
     Attributes
     ----------
@@ -163,11 +168,13 @@ class Navigator:
         gains: Gains = DEFAULT_GAINS,
         *,
         wrap_heading: bool = True,
+        heading_pd: Callable[[float, float], Controller] | None = None,
     ) -> None:
         self.waypoints = validate_waypoints(waypoints)
         self.gains = gains
-        pd_class = HeadingController if wrap_heading else Controller
-        self.heading = pd_class(gains.kp, gains.kd)
+        if heading_pd is None:
+            heading_pd = HeadingController if wrap_heading else Controller
+        self.heading = heading_pd(gains.kp, gains.kd)
         self.distance = Controller(gains.kv, 0.0, set_point=0.0)
         self.index = 0
         self.phase = "turn"
@@ -337,6 +344,7 @@ def run_mission(
     robot: Burger | None = None,
     wrap_heading: bool = True,
     engine: Literal["auto", "compiled", "python"] = "auto",
+    heading_pd: Callable[[float, float], Controller] | None = None,
     **profile_options: object,
 ) -> MissionResult:
     """Fly the waypoint mission on the simulated Burger.
@@ -365,7 +373,10 @@ def run_mission(
         ``"python"`` runs :class:`Navigator` on a :class:`~turtlesim2d.model.Burger`, the
         reference; ``"compiled"`` runs :mod:`turtlesim2d.kernel`, their compiled transcription
         (the same numbers, about 50 times faster); ``"auto"`` (default) takes the compiled one
-        unless a ``robot`` is given (a robot object runs in Python).
+        unless a ``robot`` or a ``heading_pd`` is given (those run in Python).
+    heading_pd : callable, optional
+        Makes the heading PD as ``heading_pd(kp, kd)`` instead of the kit's (see
+        :class:`Navigator`); :mod:`turtlesim2d.exercises` flies a student's controller with it.
     **profile_options
         Profile options to change (see :func:`~turtlesim2d.model.get_profile`).
 
@@ -395,7 +406,14 @@ def run_mission(
         raise InputError(f"engine must be 'auto', 'compiled' or 'python', not {engine!r}")
     if engine == "compiled" and robot is not None:
         raise InputError("engine='compiled' builds its own robot: leave robot out")
-    if robot is None and engine != "python":
+    if heading_pd is not None:
+        if not callable(heading_pd):
+            raise InputError(f"heading_pd must make a controller from (kp, kd), not {heading_pd!r}")
+        if engine == "compiled":
+            raise InputError("engine='compiled' runs the kit's own PD: leave heading_pd out")
+        if not wrap_heading:
+            raise InputError("give heading_pd or wrap_heading=False, not both")
+    if robot is None and engine != "python" and heading_pd is None:
         compiled = _run_compiled(
             targets, gains, get_profile(profile, **profile_options), dt, time_limit, wrap_heading
         )
@@ -403,7 +421,7 @@ def run_mission(
             return compiled
     if robot is None:
         robot = Burger(get_profile(profile, **profile_options))
-    nav = Navigator(targets, gains, wrap_heading=wrap_heading)
+    nav = Navigator(targets, gains, wrap_heading=wrap_heading, heading_pd=heading_pd)
     period_ns = round(dt * NS_PER_S)
     limit_ns = round(time_limit * NS_PER_S)
 
