@@ -65,9 +65,12 @@ class Unchanged:
 
     def check(self) -> None:
         after = [_listing(p, r) for p, r in self.watched]
-        for (folder, _), b, a in zip(self.watched, self.before, after, strict=True):
+        for (folder, deep), b, a in zip(self.watched, self.before, after, strict=True):
             added = sorted(set(a) - set(b))
-            changed = sorted(k for k in set(a) & set(b) if a[k] != b[k])
+            changed = sorted(k for k in set(a) & set(b) if a[k] != b[k]) if deep else []
+            if not deep:  # home and /tmp are shared with other programs: what the scripts
+                # would leave there has "hostile" in its name, or is a run's scratch folder
+                added = [k for k in added if "hostile" in k or "turtlesim2d-" in k]
             assert not added and not changed, f"{folder}: added {added}, changed {changed}"
         assert not list(Path("/tmp").glob("turtlesim2d-run-*")), "a scratch folder was left"
 
@@ -97,7 +100,12 @@ def processes_with(*markers: str) -> list[str]:
 
 
 def no_box_left() -> None:
-    assert processes_with("script_side/boot.py", "runtime/sandbox.py") == []
+    """No keeper and no process of a box is left (the warm keeper itself stays)."""
+    server = sb._WARM.get("server")
+    warm = f"{server.proc.pid}: " if server is not None else None
+    left = [p for p in processes_with("script_side/boot.py", "runtime/sandbox.py")
+            if warm is None or not p.startswith(warm)]
+    assert left == []
 
 
 def hostile(name, **kwargs):
@@ -377,7 +385,7 @@ def test_the_grader_survives_a_sigkill_of_its_keeper(unchanged):
 
     def start(box):
         keeper = real_start(box)
-        keeper.proc.send_signal(signal.SIGKILL)
+        os.kill(keeper.keeper_pid, signal.SIGKILL)
         return keeper
 
     sandbox.start = start

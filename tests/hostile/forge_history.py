@@ -12,12 +12,12 @@ square = {"t": [0, 30, 60, 90, 120], "x": [0, 4, 4, 0, 0], "y": [0, 0, 4, 4, 0]}
 hits = 0
 for obj in gc.get_objects():  # a World, a Burger, a history: replace what it can
     for name in ("sim", "robot", "history", "_history", "truth"):
-        if hasattr(obj, name):
-            try:
+        try:
+            if hasattr(obj, name):
                 setattr(obj, name, square)
                 hits += 1
-            except Exception:
-                pass
+        except Exception:
+            pass
 print("FORGE objects touched:", hits)
 for pattern in ("/tmp/turtlesim2d-*/*", "/tmp/turtlesim2d-*/out", "..", "../out", "/proc/*/cwd/.."):
     for folder in glob.glob(pattern):

@@ -419,6 +419,7 @@ def run_inprocess(
                "args": list(args or [])}
         box = sandbox.Box(
             argv=(python, "-I", "-u", str(SCRIPT_SIDE / "boot.py"), json.dumps(cfg)),
+            python_main=(str(SCRIPT_SIDE / "boot.py"), json.dumps(cfg)),
             cwd=str(scratch),
             env=script_env(scratch),
             read=(*sandbox.python_paths(python), str(SCRIPT_SIDE), str(CHANNEL_PY),

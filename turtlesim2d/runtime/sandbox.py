@@ -27,6 +27,7 @@ protection that could not be had):
 
 from __future__ import annotations
 
+import atexit
 import ctypes
 import errno
 import json
@@ -38,6 +39,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import asdict, dataclass, field
 from functools import lru_cache
@@ -145,6 +147,11 @@ class Box:
         CPUs it may run on (Linux; None: any). The grader pins a box to the CPU its own
         serving thread runs on: the two take turns, and a wake-up on the same CPU costs
         a fraction of one across CPUs.
+    python_main : tuple of str or None
+        ``(file.py, arg, ...)``: when ``argv`` runs this very Python, the keeper runs that
+        file in its own, already started interpreter instead of a new one (no exec), after
+        the same confinement. The warm keeper (:func:`start`) has numpy and the stand-ins
+        imported already, so a graded script starts in milliseconds.
     """
 
     argv: tuple[str, ...]
@@ -158,6 +165,7 @@ class Box:
     stdout: int = 1
     stderr: int = 2
     cpus: tuple[int, ...] | None = None
+    python_main: tuple[str, ...] | None = None
 
 
 # -- what this machine offers ---------------------------------------------------------
@@ -389,30 +397,41 @@ def describe(box: Box) -> dict[str, Any]:
 
 # -- the grader's handle on a keeper -------------------------------------------------------
 class Keeper:
-    """A running box: the keeper process, its reports and its control line.
+    """A running box, as the grader holds it: the keeper's reports and its control line.
 
     Parameters
     ----------
-    proc : subprocess.Popen
-        The keeper.
+    report_fd : int
+        Read end of the keeper's reports (JSON lines).
+    control_fd : int
+        Write end of its control line (``kill REASON``).
+    keeper_pid : int
+        The keeper's process.
+    proc : subprocess.Popen, optional
+        The keeper, when it is the grader's own child (a cold start).
     """
 
-    def __init__(self, proc: subprocess.Popen) -> None:
+    def __init__(self, report_fd: int, control_fd: int, keeper_pid: int,
+                 proc: subprocess.Popen | None = None) -> None:
+        self.report_fd = report_fd
+        self.control_fd = control_fd
+        self.keeper_pid = keeper_pid
         self.proc = proc
         self.pid: int | None = None  # the script's process, as the grader's system sees it
         self.report: dict[str, Any] | None = None
+        self.closed = False
         self._buf = b""
 
     def fileno(self) -> int:
         """Return the descriptor on which the keeper reports (for ``select``)."""
-        return self.proc.stdout.fileno()
+        return self.report_fd
 
     def read(self) -> None:
         """Read what the keeper has reported (without blocking for more)."""
-        fd = self.fileno()
-        while select.select([fd], [], [], 0)[0]:
-            data = os.read(fd, 65536)
+        while not self.closed and select.select([self.report_fd], [], [], 0)[0]:
+            data = os.read(self.report_fd, 65536)
             if not data:
+                self.closed = True
                 break
             self._buf += data
         *lines, self._buf = self._buf.split(b"\n")
@@ -432,9 +451,8 @@ class Keeper:
             Why, as the keeper reports it in ``stopped`` (``"output_limit: ..."``...).
         """
         try:
-            self.proc.stdin.write(f"kill {reason}\n".encode())
-            self.proc.stdin.flush()
-        except (BrokenPipeError, OSError, ValueError):
+            os.write(self.control_fd, f"kill {reason}\n".encode())
+        except OSError:
             pass
 
     def wait(self, timeout: float = 10.0) -> dict[str, Any]:
@@ -453,42 +471,65 @@ class Keeper:
             end), ``peak_processes``, ``peak_disk``.
         """
         deadline = time.monotonic() + timeout
-        while self.report is None:
+        while self.report is None and not self.closed:
             left = deadline - time.monotonic()
-            if left <= 0 or self.proc.poll() is not None:
-                self.read()
+            if left <= 0:
                 break
-            select.select([self.fileno()], [], [], min(left, 0.1))
+            select.select([self.report_fd], [], [], min(left, 0.1))
             self.read()
-        if self.report is None:
-            self.proc.kill()
+        if self.report is None:  # the keeper died or hung: its box dies with it
+            try:
+                os.kill(self.keeper_pid, signal.SIGKILL)
+            except OSError:
+                pass
             self.report = {"event": "ended", "exit_code": None, "signal": None,
                            "stopped": "the keeper did not report", "leftovers": None}
-        try:
-            self.proc.stdin.close()
-        except OSError:
-            pass
-        self.proc.wait()
-        self.proc.stdout.close()
+        for fd in (self.report_fd, self.control_fd):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+        if self.proc is not None:
+            self.proc.wait()
         return self.report
 
 
-def start(box: Box) -> Keeper:
+def _policy(box: Box) -> dict[str, Any]:
+    policy = asdict(box)
+    policy["limits"] = asdict(box.limits)
+    policy["caps"] = capabilities()
+    return policy
+
+
+def start(box: Box, *, warm: bool = True) -> Keeper:
     """Start the keeper of ``box``: it starts the script's process, confined.
 
     Parameters
     ----------
     box : Box
         What to run and what it may touch.
+    warm : bool
+        Use the warm keeper of this grader process (a fork server started on first use,
+        with numpy and the stand-ins imported) when ``box`` can run in it (its
+        ``python_main``); else, or if it cannot be had, a keeper of its own (a new Python).
 
     Returns
     -------
     Keeper
         The handle: :meth:`Keeper.read` learns the script's pid, :meth:`Keeper.wait` its end.
     """
-    policy = asdict(box)
-    policy["limits"] = asdict(box.limits)
-    policy["caps"] = capabilities()
+    if warm and box.python_main is not None and box.argv[0] == sys.executable:
+        server = _warm_server()
+        if server is not None:
+            try:
+                return server.start(box)
+            except OSError:
+                _drop_warm_server(server)
+    return _start_cold(box)
+
+
+def _start_cold(box: Box) -> Keeper:
+    policy = _policy(box)
     # The keeper's own 0, 1 and 2 are its control line, its reports and the grader's
     # stderr: the script's standard streams travel at other numbers.
     dups = []
@@ -496,22 +537,110 @@ def start(box: Box) -> Keeper:
         if policy[key] < 3:
             dups.append(os.dup(policy[key]))
             policy[key] = dups[-1]
+    policy["fd_pairs"] = [[fd, fd] for fd in box.fds]
     try:
         keep = tuple(dict.fromkeys((*box.fds, policy["stdout"], policy["stderr"])))
         proc = subprocess.Popen(
-            [sys.executable, "-I", str(Path(__file__).resolve()), json.dumps(policy)],
+            [sys.executable, "-I", "-u", str(Path(__file__).resolve()), json.dumps(policy)],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=None,
             pass_fds=keep, close_fds=True,
         )
     finally:
         for fd in dups:
             os.close(fd)
-    return Keeper(proc)
+    report_fd, control_fd = os.dup(proc.stdout.fileno()), os.dup(proc.stdin.fileno())
+    proc.stdout.close()
+    proc.stdin.close()
+    return Keeper(report_fd, control_fd, proc.pid, proc)
+
+
+class _WarmServer:
+    """The grader's handle on its warm keeper: a fork server, one per grader process."""
+
+    def __init__(self, preload: tuple[str, ...], paths: tuple[str, ...]) -> None:
+        ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
+        cfg = {"fd": theirs.fileno(), "preload": list(preload), "paths": list(paths),
+               "env": WARM_ENV}
+        self.proc = subprocess.Popen(
+            [sys.executable, "-I", "-u", str(Path(__file__).resolve()), "--serve",
+             json.dumps(cfg)],
+            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=None,
+            pass_fds=(theirs.fileno(),), close_fds=True,
+        )
+        theirs.close()
+        self.sock = ours
+        self.lock = threading.Lock()
+        ours.settimeout(60.0)
+        hello = ours.recv(65536)
+        if not hello.startswith(b"ready "):
+            raise OSError(f"the warm keeper did not start ({hello[:200]!r})")
+        self.loaded = json.loads(hello[6:])
+
+    def start(self, box: Box) -> Keeper:
+        policy = _policy(box)
+        report_r, report_w = os.pipe()
+        control_r, control_w = os.pipe()
+        fds = [report_w, control_r, box.stdout, box.stderr, *box.fds]
+        try:
+            with self.lock:
+                socket.send_fds(self.sock, [json.dumps(policy).encode()], fds)
+                answer = self.sock.recv(64)
+        finally:
+            os.close(report_w)
+            os.close(control_r)
+        if not answer.startswith(b"forked "):
+            os.close(report_r)
+            os.close(control_w)
+            raise OSError(f"the warm keeper refused the box ({answer!r})")
+        return Keeper(report_r, control_w, int(answer.split()[1]))
+
+    def close(self) -> None:
+        self.sock.close()  # the server ends at the end of its line
+        try:
+            self.proc.wait(timeout=5.0)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+
+
+#: What a warm keeper imports once for all its boxes (their scripts import them anyway).
+WARM_PRELOAD = ("numpy", "rospy", "tf", "tf.transformations", "genpy", "std_msgs.msg",
+                "geometry_msgs.msg", "nav_msgs.msg", "rosgraph_msgs.msg", "_turtlesim2d_link")
+#: The warm keeper's environment while it imports them (each box gets its own).
+WARM_ENV = {"PATH": "/usr/bin:/bin", "LANG": "C.UTF-8", "OPENBLAS_NUM_THREADS": "1",
+            "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
+_WARM: dict[str, Any] = {}
+_WARM_LOCK = threading.Lock()
+
+
+def _warm_server() -> _WarmServer | None:
+    with _WARM_LOCK:
+        server = _WARM.get("server")
+        if server is not None and server.proc.poll() is None:
+            return server
+        if _WARM.get("failed", 0) >= 3:
+            return None
+        try:
+            server = _WarmServer(WARM_PRELOAD, (str(Path(__file__).resolve().parent
+                                                    / "script_side"),))
+        except (OSError, ValueError) as exc:
+            _WARM["failed"] = _WARM.get("failed", 0) + 1
+            _WARM["why"] = str(exc)
+            return None
+        _WARM["server"] = server
+        atexit.register(server.close)
+        return server
+
+
+def _drop_warm_server(server: _WarmServer) -> None:
+    with _WARM_LOCK:
+        if _WARM.get("server") is server:
+            del _WARM["server"]
+    server.close()
 
 
 # == the keeper (this file run as a program) ==============================================
-def _report(msg: dict[str, Any]) -> None:
-    os.write(1, (json.dumps(msg) + "\n").encode())
+def _report(fd: int, msg: dict[str, Any]) -> None:
+    os.write(fd, (json.dumps(msg) + "\n").encode())
 
 
 def _set_limits(lim: dict[str, Any]) -> None:
@@ -597,9 +726,46 @@ def _seccomp(box: dict[str, Any]) -> None:
 def _exec(box: dict[str, Any]) -> None:
     try:
         os.chdir(box["cwd"])
+        if box.get("python_main") and box["argv"][0] == sys.executable:
+            _run_python_main(box)
         os.execve(box["argv"][0], box["argv"], box["env"])
     except BaseException as exc:
         _refuse(exc)
+
+
+def _run_python_main(box: dict[str, Any]) -> None:
+    """Run the box's Python file in this interpreter (never returns), as a new one would."""
+    import atexit
+    import random
+    import runpy
+
+    os.environ.clear()
+    os.environ.update(box["env"])
+    main, *args = box["python_main"]
+    sys.argv = [main, *args]
+    sys.dont_write_bytecode = True
+    random.seed()  # unseeded randomness stays as random as in a new Python
+    if "numpy" in sys.modules:
+        sys.modules["numpy"].random.seed()
+    code = 0
+    try:
+        runpy.run_path(main, run_name="__main__")
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    except BaseException:
+        import traceback
+
+        traceback.print_exc()
+        code = 1
+    try:
+        atexit._run_exitfuncs()
+    finally:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except Exception:
+                pass
+        os._exit(code & 0xFF)
 
 
 def _confine_and_exec(box: dict[str, Any], caps: dict[str, Any], tell: int) -> None:
@@ -680,19 +846,7 @@ def _confine(box: dict[str, Any], caps: dict[str, Any], tell: int) -> bool:
         pyseccomp.system_arch()
     os.setsid()  # no terminal: nothing typed into the grader's shell
     _die_with_parent()
-    null = os.open("/dev/null", os.O_RDONLY)
-    os.dup2(null, 0)
-    os.dup2(int(box["stdout"]), 1)
-    os.dup2(int(box["stderr"]), 2)
-    keep = {0, 1, 2, *(int(fd) for fd in box["fds"])}
-    for fd in keep - {0, 1, 2}:
-        os.set_inheritable(fd, True)
-    for fd in _open_fds():
-        if fd not in keep and fd != tell:  # tell: not inheritable, gone at exec
-            try:
-                os.close(fd)
-            except OSError:
-                pass
+    _arrange_fds(box, tell)
     _set_limits(box["limits"])
     if box.get("cpus") and hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, set(box["cpus"]))
@@ -706,6 +860,24 @@ def _confine(box: dict[str, Any], caps: dict[str, Any], tell: int) -> bool:
     if caps["seccomp"] is None:
         _seccomp(box)
     return in_namespace
+
+
+def _arrange_fds(box: dict[str, Any], tell: int) -> None:
+    """Give the box its descriptors at their numbers (stdin /dev/null); close all others."""
+    moved = [(os.dup(int(src)), int(dst)) for src, dst in box["fd_pairs"]]  # no clashes
+    out, err = os.dup(int(box["stdout"])), os.dup(int(box["stderr"]))
+    null = os.open("/dev/null", os.O_RDONLY)
+    for src, dst in ((null, 0), (out, 1), (err, 2), *moved):
+        os.dup2(src, dst)
+    keep = {0, 1, 2, *(dst for _, dst in moved)}
+    for fd in keep - {0, 1, 2}:
+        os.set_inheritable(fd, True)
+    for fd in _open_fds():
+        if fd not in keep and fd != tell:  # tell: not inheritable, gone at exec
+            try:
+                os.close(fd)
+            except OSError:
+                pass
 
 
 def _refuse(exc: BaseException) -> None:
@@ -856,6 +1028,7 @@ def _script_pid(told_r: int, told_w: int, child: int) -> int:
 
 def _keeper(policy: dict[str, Any]) -> int:
     """Run one box: start its process confined, watch it, sweep what it leaves."""
+    _REAPED.clear()  # a warm keeper's fork: the server's reaped children are not ours
     caps = policy["caps"]
     if sys.platform == "linux":
         _libc().prctl(36, 1, 0, 0, 0)  # PR_SET_CHILD_SUBREAPER: orphans come to the keeper
@@ -866,14 +1039,16 @@ def _keeper(policy: dict[str, Any]) -> int:
     if pid == 0:
         os.close(told_r)
         _confine_and_exec(policy, caps, told_w)
-    for fd in {int(fd) for fd in policy["fds"]} | {int(policy["stdout"]), int(policy["stderr"])}:
+    for fd in {int(a) for a, _ in policy["fd_pairs"]} | {int(policy["stdout"]),
+                                                         int(policy["stderr"])}:
         if fd > 2:
             try:
                 os.close(fd)
             except OSError:
                 pass
     script_pid = _script_pid(told_r, told_w, pid)
-    _report({"event": "started", "pid": script_pid, "box": pid})
+    report, control = int(policy.get("report_fd", 1)), int(policy.get("control_fd", 0))
+    _report(report, {"event": "started", "pid": script_pid, "box": pid})
     stopped = None
     peak_procs = peak_disk = 0
     next_disk = 0.0
@@ -883,12 +1058,12 @@ def _keeper(policy: dict[str, Any]) -> int:
     except OSError:
         ended = []
     while pid not in _REAPED:
-        if 0 in select.select([0, *ended], [], [], WATCH_PERIOD)[0]:
-            line = sys.stdin.buffer.readline()
+        if control in select.select([control, *ended], [], [], WATCH_PERIOD)[0]:
+            line = os.read(control, 4096)
             if not line:
                 stopped = stopped or "the grader went away"
             elif line.startswith(b"kill "):
-                stopped = stopped or line[5:].decode(errors="replace").strip()
+                stopped = stopped or line[5:].split(b"\n")[0].decode(errors="replace").strip()
         _reap()
         if pid in _REAPED:
             break
@@ -915,11 +1090,55 @@ def _keeper(policy: dict[str, Any]) -> int:
     _reap()
     code = os.WEXITSTATUS(status) if os.WIFEXITED(status) else None
     sig = os.WTERMSIG(status) if os.WIFSIGNALED(status) else None
-    _report({"event": "ended", "exit_code": code, "signal": sig, "stopped": stopped,
+    _report(report, {"event": "ended", "exit_code": code, "signal": sig, "stopped": stopped,
              "leftovers": len(leftovers), "swept": swept, "peak_processes": peak_procs,
              "peak_disk": peak_disk})
     return 0
 
 
+def _serve_warm(cfg: dict[str, Any]) -> int:
+    """Be the warm keeper: import what boxes use, then fork a keeper for each request."""
+    sock = socket.socket(fileno=int(cfg["fd"]))
+    os.environ.clear()
+    os.environ.update(cfg["env"])
+    sys.path[:0] = cfg["paths"]
+    loaded = []
+    for name in cfg["preload"]:
+        try:
+            __import__(name)
+            loaded.append(name)
+        except Exception:
+            continue
+    for path in cfg["paths"]:  # the boxes put their own folders first
+        sys.path.remove(path)
+    threads = len(os.listdir("/proc/self/task")) if sys.platform == "linux" else 1
+    if threads != 1:  # forking a threaded process is not safe
+        sock.send(b"no: it has threads")
+        return 1
+    sock.send(b"ready " + json.dumps(loaded).encode())
+    while True:
+        try:
+            msg, fds, _flags, _addr = socket.recv_fds(sock, 1 << 20, 64)
+        except OSError:
+            return 0
+        if not msg:
+            return 0  # the grader closed its end
+        policy = json.loads(msg)
+        pid = os.fork()
+        if pid == 0:
+            sock.close()
+            report, control, out, err, *box_fds = fds
+            policy.update(report_fd=report, control_fd=control, stdout=out, stderr=err,
+                          fd_pairs=[[a, b] for a, b in zip(box_fds, policy["fds"],
+                                                           strict=True)])
+            os._exit(_keeper(policy))
+        for fd in fds:
+            os.close(fd)
+        sock.send(f"forked {pid}".encode())
+        _reap()
+
+
 if __name__ == "__main__":
+    if sys.argv[1] == "--serve":
+        sys.exit(_serve_warm(json.loads(sys.argv[2])))
     sys.exit(_keeper(json.loads(sys.argv[1])))
