@@ -33,6 +33,7 @@ import cmath
 import contextlib
 import math
 import numbers
+import re
 import signal
 import threading
 import time
@@ -227,7 +228,12 @@ def _kind(value: Any) -> str:
         return "None"
     if value is Ellipsis:
         return "... (the placeholder)"
-    return f"{value!r} (of type {type(value).__name__})"
+    text = repr(value)
+    if text.startswith("<") or len(text) > 60:  # a function, class or big object: name it
+        named = getattr(value, "__name__", None)
+        what = type(value).__name__
+        return f"a {what} named {named}" if named else f"an object of type {what}"
+    return f"{text} (of type {type(value).__name__})"
 
 
 def _fmt(x: float) -> str:
@@ -254,11 +260,20 @@ def _placeholder(name: str, value: Any) -> str | None:
     return None
 
 
+# otter-grader shows a message inside HTML <pre> unescaped: a "<" that starts a tag would hide
+# text, so such a "<" (from a repr or an exception's text) becomes a look-alike.
+_TAG_START = re.compile(r"<(?=[A-Za-z/!?])")
+
+
 def _done(
     exercise: str, passed: bool, message: str, start: float, **details: Any
 ) -> CheckResult:
     return CheckResult(
-        exercise, passed, message, details=details, seconds=time.perf_counter() - start
+        exercise,
+        passed,
+        _TAG_START.sub("\u2039", message),
+        details=details,
+        seconds=time.perf_counter() - start,
     )
 
 
@@ -659,7 +674,6 @@ def _first_update_hint(got: float) -> str:
         7.0: "the difference was divided by the sample time 0.1 s: the seed merges it into Kd "
         "(4.5 viii), so u = Kp e + Kd (e - e_prev) with no division",
         1.5: "the D term has the wrong sign: Kd (e - e_prev), not Kd (e_prev - e)",
-        1.0: "Kp and Kd are swapped: P_term uses Kp (self.Kp), D_term uses Kd (self.Kd)",
     }
     for value, hint in known.items():
         if abs(got - value) < 1e-9:
@@ -782,6 +796,8 @@ def check_controller(Controller: type) -> CheckResult:
         hint = "expected Kp e + Kd (e - e_prev) = 2 x 0.5 + 0.5 x (0.5 - 1) = 0.75"
         if u2 is not None and abs(u2 - 1.25) < 1e-9:
             hint = "the D term uses e, not e - e_prev: Kd (error - self.previous_error)"
+        elif u2 is not None and abs(u2 + 0.75) < 1e-9:
+            hint = "Kp and Kd are swapped: P_term uses self.Kp, D_term uses self.Kd"
         return _done(
             name,
             False,

@@ -23,6 +23,7 @@ import shutil
 import sys
 import tempfile
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -115,7 +116,9 @@ def build(
     InputError
         If ``source`` has no notebooks, or a check cell names no known exercise.
     """
-    from otter.assign import main as otter_assign
+    with warnings.catch_warnings():  # ipylab, which otter imports, uses a deprecated traitlets form
+        warnings.simplefilter("ignore", DeprecationWarning)
+        from otter.assign import main as otter_assign
 
     source, out, work = Path(source).resolve(), Path(out).resolve(), Path(work).resolve()
     notebooks = sorted(source.glob("*.ipynb"))
