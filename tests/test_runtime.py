@@ -737,3 +737,30 @@ def test_control_loop_in_a_thread_while_main_spins(tmp_path):
     assert a.status == "finished" and a.stopped and a.details["stall_steps"] == 0
     assert a.truth.x[-1] == pytest.approx(1.0, abs=0.05)
     assert np.array_equal(a.truth.x, b.truth.x)  # threads, yet deterministic
+
+
+REMAP = """\
+import rospy
+from geometry_msgs.msg import Twist
+rospy.init_node("p")
+print("NAME", rospy.get_name(), "KP", rospy.get_param("~kp", 2.0), "KD", rospy.get_param("~kd"))
+pub = rospy.Publisher("/my_cmd", Twist, queue_size=1)
+print("TOPIC", pub.resolved_name)
+rospy.sleep(0.2)
+t = Twist()
+t.linear.x = 0.1
+pub.publish(t)
+rospy.sleep(1.0)
+"""
+
+
+def test_rosrun_arguments_reach_the_script(tmp_path):
+    """grade_script(args=...): private parameters, a remapping and __name, as rosrun passes."""
+    path = tmp_path / "closed_loop.py"
+    path.write_text(REMAP)
+    r = grade_script(path, args=["_kp:=3", "_kd:=0.25", "my_cmd:=/cmd_vel", "__name:=other"])
+    assert "NAME /other KP 3 KD 0.25" in r.output and "TOPIC /cmd_vel" in r.output
+    assert r.last_command == (0.1, 0.0)  # the remapped publisher drove the robot
+    with pytest.raises(InputError, match="list of strings"):
+        grade_script(path, args="_kp:=3")
+

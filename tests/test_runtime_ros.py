@@ -275,3 +275,15 @@ def test_stub_transformations_match_ros_tf():
     out = subprocess.run([ROS_PYTHON, "-c", code], capture_output=True, text=True, check=True,
                          env={**os.environ, "PYTHONPATH": ""})
     assert json.loads(out.stdout) < 1e-12
+
+
+def test_rosrun_arguments_reach_the_script_under_ros(tmp_path):
+    from test_runtime import REMAP
+
+    path = tmp_path / "closed_loop.py"
+    path.write_text(REMAP)
+    r = grade_script(path, ros=True,
+                     args=["_kp:=3", "_kd:=0.25", "my_cmd:=/cmd_vel", "__name:=other"])
+    assert "NAME /other KP 3 KD 0.25" in r.output and "TOPIC /cmd_vel" in r.output
+    assert r.last_command == (0.1, 0.0)
+

@@ -241,7 +241,13 @@ def _cmd_grade_script(args: argparse.Namespace, path: Path) -> int:
     """``grade closed_loop.py`` or ``grade FOLDER``: run the script(s), grade the ground truth."""
     from turtlesim2d.runtime import folder_table, grade_folder, grade_script
 
-    kwargs = {"ros": args.ros, "profile": args.profile, "outdir": args.out}
+    kwargs = {"ros": args.ros, "profile": args.profile, "outdir": args.out,
+              "limits": _limits(args), "wall_limit": args.wall}
+    if args.script_args:
+        if path.is_dir():
+            raise InputError("the script's arguments (after --) go with one closed_loop.py, "
+                             "not a folder")
+        kwargs["args"] = args.script_args
     if args.robust:
         return _cmd_grade_robust(args, path)
     if path.is_dir():
@@ -274,7 +280,8 @@ def _cmd_grade_robust(args: argparse.Namespace, path: Path) -> int:
         raise InputError("--robust runs the variants in-process: leave out --ros")
     if args.profile != "gazebo":
         raise InputError("--robust varies the gazebo profile: use it with --profile gazebo")
-    robustness = robust_script(path, seed=args.seed)
+    robustness = robust_script(path, seed=args.seed, limits=_limits(args),
+                               wall_limit=args.wall, args=args.script_args or None)
     result = robustness.nominal.run_result
     if args.out:
         result.save(args.out)
@@ -290,6 +297,65 @@ def _cmd_grade_robust(args: argparse.Namespace, path: Path) -> int:
         if args.out:
             print(f"wrote the nominal run's ground truth, log, JSON and plot to {args.out}")
     return 0
+
+
+def _size(text: str) -> int:
+    """Parse a size in bytes for argparse: ``2G``, ``512M``, ``64k`` or a plain number."""
+    units = {"k": 1 << 10, "m": 1 << 20, "g": 1 << 30}
+    t = text.strip().lower().removesuffix("ib").removesuffix("b")
+    scale = units.get(t[-1:], 1)
+    number = t[:-1] if t[-1:] in units else t
+    try:
+        value = float(number) * scale
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a size: write it like 2G, 512M or 65536"
+        ) from None
+    if not math.isfinite(value) or value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a positive size")
+    return int(value)
+
+
+def _positive(text: str) -> float:
+    """Parse a positive finite number for argparse."""
+    value = _number(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a positive number")
+    return value
+
+
+def _limits(args: argparse.Namespace) -> object:
+    """Return the box's limits from ``grade``'s options (the defaults where none is given)."""
+    from turtlesim2d.runtime.sandbox import Limits
+
+    return Limits(memory=args.memory, cpu=args.cpu, file_size=args.file_size, disk=args.disk,
+                  output=args.output_keep, output_limit=args.output_limit,
+                  processes=int(args.processes))
+
+
+def _add_box_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add what a graded script's box may use (turtlesim2d/runtime/sandbox.py)."""
+    from turtlesim2d.runtime.sandbox import WALL_LIMIT, Limits
+
+    d = Limits()
+    box = parser.add_argument_group(
+        "the script's box (README: What a graded script can and cannot do)")
+    box.add_argument("--memory", type=_size, default=d.memory, metavar="SIZE",
+                     help="address space of each of its processes (2G)")
+    box.add_argument("--cpu", type=_positive, default=d.cpu, metavar="S",
+                     help="CPU seconds of each of its processes (%(default)g)")
+    box.add_argument("--wall", type=_positive, default=WALL_LIMIT, metavar="S",
+                     help="wall-clock seconds of a run, whatever it does (%(default)g)")
+    box.add_argument("--file-size", type=_size, default=d.file_size, metavar="SIZE",
+                     help="largest file it may write (64M)")
+    box.add_argument("--disk", type=_size, default=d.disk, metavar="SIZE",
+                     help="everything in its folder together (256M)")
+    box.add_argument("--output-keep", type=_size, default=d.output, metavar="SIZE",
+                     help="of its stdout and stderr, the first and last part kept (1M)")
+    box.add_argument("--output-limit", type=_size, default=d.output_limit, metavar="SIZE",
+                     help="output after which it is stopped (64M)")
+    box.add_argument("--processes", type=_positive, default=d.processes, metavar="N",
+                     help="processes at once (%(default)d)")
 
 
 def _cmd_grade(args: argparse.Namespace) -> int:
@@ -475,6 +541,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     g = sub.add_parser(
         "grade",
+        epilog="A script's own arguments follow --, as rosrun passes them: "
+        "`turtlesim2d grade closed_loop.py -- _kp:=4 _kd:=1` (read with "
+        "rospy.get_param('~kp')); remappings (cmd_vel:=/x) too.",
         help="grade a trajectory.csv, or run a student's closed_loop.py (or a folder of them) "
         "and grade it",
     )
@@ -510,6 +579,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--csv", action="store_true", help="treat FILE as a trajectory CSV whatever its name"
     )
     g.add_argument("--json", action="store_true", help="print one JSON object")
+    _add_box_arguments(g)
     _add_robust_arguments(g)
     g.set_defaults(func=_cmd_grade)
 
@@ -570,7 +640,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         stderr), and 0 after ``--help`` or ``--version``, as argparse does.
     """
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    # ``grade closed_loop.py [options] -- ARG ...``: what follows -- is the script's own
+    # command line, as rosrun passes it (private parameters _kp:=4, remappings).
+    script_args: list[str] = []
+    if "--" in argv:
+        cut = argv.index("--")
+        argv, script_args = argv[:cut], argv[cut + 1 :]
     args = parser.parse_args(argv)
+    if script_args and args.command != "grade":
+        parser.error(f"arguments after -- go to a graded script: `turtlesim2d grade "
+                     f"closed_loop.py -- {' '.join(script_args)}`")
+    args.script_args = script_args
     func: Callable[[argparse.Namespace], int] = args.func
     try:
         return func(args)

@@ -32,6 +32,7 @@ from turtlesim2d.model import PROFILES, get_profile
 from turtlesim2d.runtime.channel import CMD_VEL_TOPICS, ODOM_TOPICS, RESET_TOPICS
 from turtlesim2d.runtime.common import COAST_S, diagnose, parse_exception_line, traceback_tail
 from turtlesim2d.runtime.runs import RawRun, run_inprocess
+from turtlesim2d.runtime.sandbox import WALL_LIMIT
 from turtlesim2d.trajectory import Trajectory, load_csv, save_csv
 
 __all__ = [
@@ -62,8 +63,6 @@ STATUSES = {
 #: Body speed below which the robot counts as stopped at the end of the coast (m/s, rad/s).
 STOPPED_SPEED = 1e-3
 
-#: Default wall-clock guard of one run (s).
-WALL_LIMIT = 120.0
 
 
 @dataclass

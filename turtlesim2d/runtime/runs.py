@@ -413,6 +413,7 @@ def run_inprocess(
     ours, theirs = socket.socketpair()
     out_r, out_w = os.pipe()
     err_r, err_w = os.pipe()
+    claimed = _claim_cpu() if cpu is None else (cpu,)
     try:
         ours.sendall(sim.start_frame())
         cfg = {"fd": theirs.fileno(), "script": str(script), "wall_limit": wall_limit,
@@ -429,7 +430,7 @@ def run_inprocess(
             fds=(theirs.fileno(),),
             stdout=out_w,
             stderr=err_w,
-            cpus=_this_cpu() if cpu is None else (cpu,),
+            cpus=claimed,
         )
         keeper = sandbox.start(box)
         pinned = _pin_here(box)
@@ -458,6 +459,8 @@ def run_inprocess(
         csv_text = read_script_file(scratch)
         described = sandbox.describe(box)
     finally:
+        if cpu is None:
+            _release_cpu(claimed)
         for fd in (out_r, out_w, err_r, err_w):
             if fd >= 0:
                 os.close(fd)
@@ -481,17 +484,32 @@ def run_inprocess(
     )
 
 
-def _this_cpu() -> tuple[int, ...] | None:
-    """Return the CPU this thread runs on now, as a one-CPU set (None where unknown)."""
+#: Runs being served now, per CPU (grades in parallel threads keep to different CPUs).
+_CPU_RUNS: dict[int, int] = {}
+_CPU_LOCK = threading.Lock()
+
+
+def _claim_cpu() -> tuple[int, ...] | None:
+    """Return a CPU for one run: the least busy with runs, this thread's own on a tie."""
     if not hasattr(os, "sched_setaffinity"):
         return None
+    allowed = sorted(os.sched_getaffinity(0))
     try:
         import ctypes
 
-        cpu = ctypes.CDLL(None).sched_getcpu()
+        here = ctypes.CDLL(None).sched_getcpu()
     except (OSError, AttributeError):
-        return None
-    return (cpu,) if cpu >= 0 and cpu in os.sched_getaffinity(0) else None
+        here = allowed[0]
+    with _CPU_LOCK:
+        cpu = min(allowed, key=lambda c: (_CPU_RUNS.get(c, 0), c != here, c))
+        _CPU_RUNS[cpu] = _CPU_RUNS.get(cpu, 0) + 1
+    return (cpu,)
+
+
+def _release_cpu(cpus: tuple[int, ...] | None) -> None:
+    if cpus:
+        with _CPU_LOCK:
+            _CPU_RUNS[cpus[0]] -= 1
 
 
 def _pin_here(box: Any) -> set[int] | None:

@@ -61,6 +61,9 @@ __all__ = [
 MiB = 1 << 20
 GiB = 1 << 30
 
+#: Wall-clock seconds a graded run may take, whatever the script does (the default guard).
+WALL_LIMIT = 120.0
+
 #: Exit status of a box that could not be made (the script did not run), and what it says.
 EXIT_REFUSED = 126
 REFUSED = "turtlesim2d sandbox: cannot confine the script:"

@@ -83,6 +83,7 @@ class World:
         self.subs = []
         self.timers = []
         self.params = {}
+        self.remaps = {}  # resolved name -> resolved name (name:=other on the command line)
         self.seq = 0
         self.last_progress = 0.0
         # what the script did, for the report

@@ -77,17 +77,27 @@ def init_node(name, argv=None, anonymous=False, log_level=None, disable_rostime=
     name = str(name)
     if not name or "/" in name.strip("/"):
         raise ValueError("node name must not contain a namespace")
+    argv = sys.argv if argv is None else argv
+    special = {}
+    for arg in argv[1:]:
+        if arg.startswith("__") and ":=" in arg:  # __name:=, __ns:=, __log:= ... (rosrun)
+            key, _, value = arg.partition(":=")
+            special[key] = value
+    name = special.get("__name", name)
     if anonymous:
         name = f"{name}_{os.getpid()}_1000000000000"
     world.node_name = "/" + name.lstrip("/")
     world.initialized = True
     if log_level is not None:
         _log_level = log_level
-    argv = sys.argv if argv is None else argv
     for arg in argv[1:]:
-        if arg.startswith("_") and ":=" in arg:
-            key, _, value = arg.partition(":=")
+        if ":=" not in arg or arg.startswith("__"):
+            continue
+        key, _, value = arg.partition(":=")
+        if key.startswith("_"):  # a private parameter, its value read as YAML
             world.params["~" + key[1:]] = _yaml_value(value)
+        else:  # a remapping, as rospy resolves it
+            world.remaps[_resolve(key)] = _resolve(value)
 
 
 def _yaml_value(text):
@@ -140,16 +150,21 @@ def get_published_topics(namespace="/"):
     return [t for t in topics if t[0].startswith(namespace)]
 
 
-def resolve_name(name, caller_id=None):
-    """Resolve a name in the root namespace (``~name`` goes under the node)."""
+def _resolve(name):
     name = str(name)
     if name.startswith("~"):
         return get_name() + "/" + name[1:]
     return "/" + name.lstrip("/")
 
 
+def resolve_name(name, caller_id=None):
+    """Resolve a name in the root namespace (``~name`` goes under the node), then remap it."""
+    resolved = _resolve(name)
+    return _sim.world.remaps.get(resolved, resolved)
+
+
 def remap_name(name, caller_id=None, resolved=True):
-    """Return ``name`` (no remappings in-process)."""
+    """Return ``name`` resolved and remapped (as rospy applies ``name:=other``)."""
     return resolve_name(name) if resolved else name
 
 
