@@ -216,102 +216,163 @@ def run_ros(
     InputError
         If ROS is not installed (the message says how to install it).
     """
-    from turtlesim2d.runtime import sandbox
-
     problem = ros_problem(python)
     if problem is not None:
         raise InputError(f"--ros: {problem}")
-    start = time.monotonic()
-    limits = limits or sandbox.Limits()
-    procs: list[tuple[str, subprocess.Popen]] = []
-    run_dir = Path(tempfile.mkdtemp(prefix="turtlesim2d-ros-"))
-    out, scratch, ros_home = run_dir / "out", run_dir / "work", run_dir / "ros_home"
-    for d in (out, scratch, ros_home):
-        d.mkdir()
-    port, xmlrpc_port, tcpros_port = free_port(), free_port(), free_port()
-    env = _ros_env(port, ros_home)
-    node_env = {**env, "PYTHONPATH": str(KIT_ROOT), "PYTHONNOUSERSITE": "1"}
-    end_read, end_write = os.pipe()  # the script's end-of-code mark (ros_site) to the node
-    ack_read, ack_write = os.pipe()  # its acknowledgements of odometry and clock
-    out_r, out_w = os.pipe()
-    err_r, err_w = os.pipe()
-    unclosed = {end_read, end_write, ack_read, ack_write, out_r, out_w, err_r, err_w}
-    cfg = {"out": str(out), "profile": profile, "overrides": overrides or {},
-           "time_limit": time_limit, "end_fd": end_read, "ack_fd": ack_read,
-           "xmlrpc_port": xmlrpc_port, "tcpros_port": tcpros_port}
-    (run_dir / "node.json").write_text(json.dumps(cfg))
-    keeper = capture = None
-    report: dict[str, Any] = {}
-    how = "ended"
+    run = _RosRun(script, python, limits, submission)
     try:
-        master = _start(["rosmaster", "--core", "-p", str(port)], env, run_dir, run_dir / "master")
-        procs.append(("rosmaster", master))
-        uri = env["ROS_MASTER_URI"]
-        _wait_master(uri, master)
-        with xmlrpc.client.ServerProxy(uri) as proxy:
+        run.start_graph(profile=profile, overrides=overrides, time_limit=time_limit)
+        run.run_script(args or [], wall_limit)
+    finally:
+        run.stop()
+    return run.result()
+
+
+class _RosRun:
+    """One --ros run: its folders and pipes, the master and the node, the script's box."""
+
+    def __init__(self, script: Path, python: str, limits: Any, submission: Path | None) -> None:
+        from turtlesim2d.runtime import sandbox
+
+        self.start = time.monotonic()
+        self.script, self.python = script, python
+        self.submission = submission or script.parent
+        self.limits = limits or sandbox.Limits()
+        self.procs: list[tuple[str, subprocess.Popen]] = []
+        self.run_dir = Path(tempfile.mkdtemp(prefix="turtlesim2d-ros-"))
+        self.out, self.scratch = self.run_dir / "out", self.run_dir / "work"
+        for d in (self.out, self.scratch, self.run_dir / "ros_home"):
+            d.mkdir()
+        self.ports = (free_port(), free_port(), free_port())  # master, node XML-RPC, TCPROS
+        self.env = _ros_env(self.ports[0], self.run_dir / "ros_home")
+        self.end = os.pipe()  # the script's end-of-code mark (ros_site) to the node
+        self.ack = os.pipe()  # its acknowledgements of odometry and clock
+        self.stdout, self.stderr = os.pipe(), os.pipe()
+        self.unclosed = {*self.end, *self.ack, *self.stdout, *self.stderr}
+        self.box: Any = None
+        self.keeper: Any = None
+        self.capture: OutputCapture | None = None
+        self.report: dict[str, Any] = {}
+        self.how = "ended"
+
+    def start_graph(self, *, profile: str, overrides: dict[str, Any] | None,
+                    time_limit: float | None) -> None:
+        """Start the private master and the simulator node; wait until they answer."""
+        cfg = {"out": str(self.out), "profile": profile, "overrides": overrides or {},
+               "time_limit": time_limit, "end_fd": self.end[0], "ack_fd": self.ack[0],
+               "xmlrpc_port": self.ports[1], "tcpros_port": self.ports[2]}
+        (self.run_dir / "node.json").write_text(json.dumps(cfg))
+        master = _start(["rosmaster", "--core", "-p", str(self.ports[0])], self.env,
+                        self.run_dir, self.run_dir / "master")
+        self.procs.append(("rosmaster", master))
+        _wait_master(self.env["ROS_MASTER_URI"], master)
+        with xmlrpc.client.ServerProxy(self.env["ROS_MASTER_URI"]) as proxy:
             proxy.setParam("/turtlesim2d", "/use_sim_time", True)
-        node_py = Path(__file__).resolve().parent / "rosnode.py"
-        node = _start([python, str(node_py), str(run_dir / "node.json")], node_env, run_dir,
-                      run_dir / "node", pass_fds=(end_read, ack_read))
-        procs.append(("simulator node", node))
-        _close(unclosed, end_read, ack_read)
-        _wait_ready(out, node, run_dir)
+        node_env = {**self.env, "PYTHONPATH": str(KIT_ROOT), "PYTHONNOUSERSITE": "1"}
+        node = _start([self.python, str(Path(__file__).resolve().parent / "rosnode.py"),
+                       str(self.run_dir / "node.json")], node_env, self.run_dir,
+                      self.run_dir / "node", pass_fds=(self.end[0], self.ack[0]))
+        self.procs.append(("simulator node", node))
+        _close(self.unclosed, self.end[0], self.ack[0])
+        _wait_ready(self.out, node, self.run_dir)
+
+    def script_box(self, args: list[str]) -> Any:
+        """Return the script's box: Debian's Python, TCP to the master and the node only."""
+        from turtlesim2d.runtime import sandbox
+
+        scratch = self.scratch
         ros_vars = {
-            "ROS_MASTER_URI": uri, "ROS_IP": "127.0.0.1",
+            "ROS_MASTER_URI": self.env["ROS_MASTER_URI"], "ROS_IP": "127.0.0.1",
             "ROS_HOME": str(scratch / ".ros"), "ROS_LOG_DIR": str(scratch / ".ros" / "log"),
             "PYTHONPATH": str(ROS_SITE), "PYTHONNOUSERSITE": "1",
-            "TURTLESIM2D_END_FD": str(end_write), "TURTLESIM2D_ACK_FD": str(ack_write),
+            "TURTLESIM2D_END_FD": str(self.end[1]), "TURTLESIM2D_ACK_FD": str(self.ack[1]),
         }
-        box = sandbox.Box(
-            argv=(python, str(script), *(args or [])),
+        return sandbox.Box(
+            argv=(self.python, str(self.script), *args),
             cwd=str(scratch),
             env=script_env(scratch, ros_vars),
-            read=(*sandbox.python_paths(python), *ROS_READ, str(ROS_SITE),
-                  str(submission or script.parent)),
+            read=(*sandbox.python_paths(self.python), *ROS_READ, str(ROS_SITE),
+                  str(self.submission)),
             write=(str(scratch),),
-            tcp_connect=(port, xmlrpc_port, tcpros_port),
-            limits=limits,
-            fds=(end_write, ack_write),
-            stdout=out_w,
-            stderr=err_w,
+            tcp_connect=self.ports,
+            limits=self.limits,
+            fds=(self.end[1], self.ack[1]),
+            stdout=self.stdout[1],
+            stderr=self.stderr[1],
         )
-        keeper = sandbox.start(box)
-        _close(unclosed, end_write, ack_write, out_w, err_w)
-        capture = OutputCapture(out_r, err_r, keep=limits.output, limit=limits.output_limit,
-                                on_limit=keeper.kill)
-        unclosed -= {out_r, err_r}
-        capture.start()
-        how = _watch_script(keeper, out, start + wall_limit)
-        if how == "wall":
+
+    def run_script(self, args: list[str], wall_limit: float) -> None:
+        """Run the script in its box until it ends (or the wall-clock guard ends it)."""
+        from turtlesim2d.runtime import sandbox
+
+        self.box = self.script_box(args)
+        self.keeper = keeper = sandbox.start(self.box)
+        _close(self.unclosed, self.end[1], self.ack[1], self.stdout[1], self.stderr[1])
+        self.capture = OutputCapture(self.stdout[0], self.stderr[0], keep=self.limits.output,
+                                     limit=self.limits.output_limit, on_limit=keeper.kill)
+        self.unclosed -= {self.stdout[0], self.stderr[0]}
+        self.capture.start()
+        self.how = _watch_script(keeper, self.out, self.start + wall_limit)
+        if self.how == "wall":
             keeper.kill(f"the wall-clock guard ({wall_limit:g} s) stopped it")
-        report = keeper.wait(timeout=10.0)
+        self.report = keeper.wait(timeout=10.0)
+        node = dict(self.procs)["simulator node"]
         try:
             node.wait(timeout=30.0)
         except subprocess.TimeoutExpired:
             pass
-    finally:
-        if keeper is not None and keeper.report is None:
-            keeper.kill("the grader stopped")
-            report = keeper.wait(timeout=5.0)
-        for name, p in reversed(procs):
+
+    def stop(self) -> None:
+        """End whatever still runs: the box, the node, the master (in that order)."""
+        if self.keeper is not None and self.keeper.report is None:
+            self.keeper.kill("the grader stopped")
+            self.report = self.keeper.wait(timeout=5.0)
+        for name, p in reversed(self.procs):
             first = signal.SIGTERM if name == "rosmaster" else signal.SIGINT
             stop_process_group(p, first=first if p.poll() is None else signal.SIGKILL,
                                wait=2.0 if p.poll() is None else 0.5)
-        _close(unclosed, *list(unclosed))
-    if capture is not None:
-        capture.join(timeout=5.0)
-    left = [name for name, p in procs if p.poll() is None]
-    info = _node_report(out)
-    csv_text = read_script_file(scratch)
-    node_err = _read_text(run_dir / "node.err")
-    described = sandbox.describe(box) if keeper is not None else {}
-    remove_scratch(run_dir)
-    stdout, stderr, both, printed = capture.texts() if capture else ("", "", "", 0)
-    rc = report.get("exit_code")
-    info.update(process_exit_code=rc, process_signal=report.get("signal"),
-                stopped=report.get("stopped"), leftovers=report.get("leftovers"), mode="ros")
-    if info.get("killed") and not info["stopped"]:
-        info["stopped"] = f"grace: {info['killed']}"
+        _close(self.unclosed, *list(self.unclosed))
+        if self.capture is not None:
+            self.capture.join(timeout=5.0)
+
+    def result(self) -> RawRun:
+        """Return what the run produced: the node's record, the box's report, the output."""
+        from turtlesim2d.runtime import sandbox
+
+        info = _node_report(self.out)
+        csv_text = read_script_file(self.scratch)
+        node_err = _read_text(self.run_dir / "node.err")
+        remove_scratch(self.run_dir)
+        stdout, stderr, both, printed = (self.capture.texts() if self.capture
+                                         else ("", "", "", 0))
+        rc = self.report.get("exit_code")
+        info.update(process_exit_code=rc, process_signal=self.report.get("signal"),
+                    stopped=self.report.get("stopped"), leftovers=self.report.get("leftovers"),
+                    mode="ros", exit_code=rc)
+        if info.get("killed") and not info["stopped"]:
+            info["stopped"] = f"grace: {info['killed']}"
+        _script_facts(info, stderr, self.script, rc)
+        pids = {name: p.pid for name, p in self.procs}
+        if self.keeper is not None and self.keeper.pid:
+            pids["script"] = self.keeper.pid
+        extra: dict[str, Any] = {
+            "lockstep": info.get("lockstep"), "pids": pids, "port": self.ports[0],
+            "run_dir": str(self.run_dir), "keeper": self.report, "ended": self.how,
+            "left_running": [name for name, p in self.procs if p.poll() is None],
+        }
+        if info.get("t_end") is None and node_err.strip():
+            extra["notes"] = ["the simulator node failed: " + traceback_tail(node_err, 3)]
+        return RawRun(
+            mode="ros", info=info, truth=info.pop("truth", None), stdout=stdout,
+            stderr=stderr, returncode=rc, script_csv=csv_text,
+            wall_time=time.monotonic() - self.start, extra=extra, output=both,
+            output_bytes=printed,
+            sandbox=sandbox.describe(self.box) if self.box is not None else {},
+        )
+
+
+def _script_facts(info: dict[str, Any], stderr: str, script: Path, rc: int | None) -> None:
+    """Add what the script's stderr says: its exception, its callback errors."""
     try:
         source = script.read_text(errors="replace")
     except OSError:
@@ -324,38 +385,11 @@ def run_ros(
                 exc["type"] in ("SyntaxError", "IndentationError", "TabError")
                 and not exc["traceback"]
             ) else "exception"
-    info["exit_code"] = rc
     bad = stderr.count("bad callback:")
     if bad:
         info["callback_errors"] = bad
         k = stderr.find("bad callback:")
         info["callback_error_text"] = stderr[k : k + 2000]
-    extra: dict[str, Any] = {
-        "lockstep": info.get("lockstep"),
-        "left_running": left,
-        "pids": {name: p.pid for name, p in procs} | (
-            {"script": keeper.pid} if keeper is not None and keeper.pid else {}),
-        "port": port,
-        "run_dir": str(run_dir),
-        "keeper": report,
-        "ended": how,
-    }
-    if info.get("t_end") is None and node_err.strip():
-        extra["notes"] = ["the simulator node failed: " + traceback_tail(node_err, 3)]
-    return RawRun(
-        mode="ros",
-        info=info,
-        truth=info.pop("truth", None),
-        stdout=stdout,
-        stderr=stderr,
-        returncode=rc,
-        script_csv=csv_text,
-        wall_time=time.monotonic() - start,
-        extra=extra,
-        output=both,
-        output_bytes=printed,
-        sandbox=described,
-    )
 
 
 def _close(unclosed: set[int], *fds: int) -> None:
