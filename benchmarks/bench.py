@@ -38,8 +38,10 @@ import json
 import math
 import os
 import platform
+import shutil
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -303,6 +305,64 @@ def grade_script_in_process(repeat: int) -> dict:
     }
 
 
+#: The last commit before graded scripts ran in a box (the simulator in their process).
+BEFORE_BOX = "7a611d8"
+
+_GRADE_TIMER = """
+import hashlib, json, sys, time
+sys.path.insert(0, sys.argv[1])
+import turtlesim2d
+assert turtlesim2d.__file__.startswith(sys.argv[1]), turtlesim2d.__file__
+from turtlesim2d.runtime import grade_script
+script = sys.argv[2]
+grade_script(script)  # warm: numba's cache, and the warm keeper where there is one
+walls = []
+for _ in range(int(sys.argv[3])):
+    t = time.perf_counter()
+    r = grade_script(script)
+    walls.append(time.perf_counter() - t)
+h = hashlib.sha256()
+for k in ("t", "x", "y", "theta", "v", "omega"):
+    h.update(getattr(r.truth, k).tobytes())
+print(json.dumps({"walls": walls, "truth": h.hexdigest(), "verdict": r.grade.verdict}))
+"""
+
+
+def grade_before_after(rounds: int = 4, per_round: int = 3) -> dict:
+    """Grade correct_pd.py with the kit before the box and now, taking turns."""
+    script = ROOT / "tests" / "scripts" / "correct_pd.py"
+    tmp = Path(tempfile.mkdtemp(prefix="turtlesim2d-before-"))
+    try:
+        archive = subprocess.run(["git", "archive", BEFORE_BOX], cwd=ROOT, capture_output=True,
+                                 check=False)
+        if archive.returncode != 0:
+            return {"available": False, "note": f"git archive {BEFORE_BOX} failed"}
+        subprocess.run(["tar", "-x", "-C", str(tmp)], input=archive.stdout, check=True)
+        sides = {"before": tmp, "after": ROOT}
+        walls: dict[str, list[float]] = {k: [] for k in sides}
+        seen: dict[str, set] = {k: set() for k in sides}
+        for _ in range(rounds):
+            for name, root in sides.items():
+                out = subprocess.run(
+                    [sys.executable, "-c", _GRADE_TIMER, str(root), str(script), str(per_round)],
+                    capture_output=True, text=True, check=True,
+                )
+                got = json.loads(out.stdout)
+                walls[name] += got["walls"]
+                seen[name].add((got["truth"], got["verdict"]))
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    stats = {k: {"min_s": min(v), "median_s": float(np.median(v)), "n": len(v)}
+             for k, v in walls.items()}
+    return {
+        "available": True,
+        "before_commit": BEFORE_BOX,
+        **stats,
+        "same_result": len(seen["before"] | seen["after"]) == 1,
+        "verdict": next(iter(seen["after"]))[1],
+    }
+
+
 def notebook_suite() -> dict:
     cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "notebooks/"]
     t0 = time.perf_counter()
@@ -449,6 +509,19 @@ def main(argv: list[str] | None = None) -> int:
         )
     else:
         print(f"\n4. Grading a script in-process: not available ({g['note']})")
+    ba = grade_before_after()
+    results["grade_before_after_box"] = ba
+    if ba["available"]:
+        b4, now = ba["before"], ba["after"]
+        print(
+            f"   before the box ({ba['before_commit']}, the simulator in the script's process) "
+            f"and now, taking turns, {now['n']} grades each: min {b4['min_s']:.3f} s -> "
+            f"{now['min_s']:.3f} s, median {b4['median_s']:.3f} s -> {now['median_s']:.3f} s "
+            f"(now/before {now['median_s'] / b4['median_s']:.2f}); same ground truth and "
+            f"verdict: {ba['same_result']}"
+        )
+    else:
+        print(f"   before/after the box: not available ({ba['note']})")
 
     if args.no_notebooks:
         results["notebooks"] = {"skipped": True}

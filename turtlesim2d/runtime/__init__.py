@@ -1,12 +1,15 @@
 """Grade a student's unmodified ``closed_loop.py``: in-process, or against real ROS 1.
 
-In-process (the default) the script runs in a subprocess with the kit's stand-ins for
-``rospy``, ``tf``, ``std_msgs``, ``geometry_msgs``, ``nav_msgs`` and ``rosgraph_msgs``
-(:mod:`turtlesim2d.runtime.stubs`) on a simulated clock: a two-minute mission grades in
-about a second, the same way every run. With ``ros=True`` it runs against real ROS 1 from
-Debian's packages (:mod:`turtlesim2d.runtime.ros`), the simulator as a ROS node in
-Gazebo's place. Either way the robot's ground truth is recorded at the plugin's 30 Hz and
-graded by :func:`turtlesim2d.grading.grade`.
+In-process (the default) the script runs in its box (:mod:`turtlesim2d.runtime.sandbox`)
+with the kit's stand-ins for ``rospy``, ``tf``, ``std_msgs``, ``geometry_msgs``,
+``nav_msgs`` and ``rosgraph_msgs`` (``runtime/script_side``); the simulator, the clock and
+the ground-truth recorder stay in the grader (:mod:`turtlesim2d.runtime.simulator`), in
+lock-step with the script over one channel (:mod:`turtlesim2d.runtime.channel`): a
+two-minute mission grades in about half a second, the same way every run. With
+``ros=True`` it runs against real ROS 1 from Debian's packages
+(:mod:`turtlesim2d.runtime.ros`), the simulator as a ROS node in Gazebo's place. Either way
+the robot's ground truth is recorded at the plugin's 30 Hz by the grader's side and graded
+by :func:`turtlesim2d.grading.grade`.
 
 Examples
 --------
