@@ -42,6 +42,7 @@ def run(name, *args):
     assert result.exercise == name
     assert result.message.strip(), "a check must always say something"
     assert not HTML_TAG.search(result.message), result.message
+    assert all(len(line) <= ex.MESSAGE_WIDTH for line in result.message.splitlines())
     json.dumps(result.to_dict())  # an autograder can ship it as it is
     return result
 
@@ -49,8 +50,9 @@ def run(name, *args):
 def failed(name, *args, says):
     result = run(name, *args)
     assert not result.passed, result.message
+    flat = " ".join(result.message.split())  # messages are wrapped at 88 columns
     for phrase in [says] if isinstance(says, str) else says:
-        assert phrase in result.message, result.message
+        assert phrase in flat, result.message
     with pytest.raises(ex.CheckFailed, match=re.escape(result.message[:40])):
         result.assert_passed()
     return result
@@ -163,7 +165,7 @@ def test_heading_error_names_each_mistake_then_flies():
     failed("heading_error", lambda d, m: kit_wrap(m - d), says="the sign is reversed")
     failed("heading_error", lambda d, m: None, says="not written yet")
     r = run("heading_error", *REFERENCE["heading_error"])
-    assert r.passed and "4/4 vertices" in r.message
+    assert r.passed and "4/4 vertices" in " ".join(r.message.split())
     assert r.details["vertices"] == 4 and r.details["turns"] < 2
 
 
@@ -254,7 +256,8 @@ def test_controller_setpoint_mistakes():
 
 def test_controller_right_law_flies_the_square():
     r = run("controller", seed_class(law()))
-    assert r.passed and "4/4 vertices" in r.message and "the same" in r.message
+    flat = " ".join(r.message.split())
+    assert r.passed and "4/4 vertices" in flat and "the same" in flat
 
 
 def test_controller_not_a_class():
@@ -405,7 +408,7 @@ def test_student_version_fails_every_check_then_the_reference_passes(built, note
         for name, cell in checks.items():
             text = check_output(cell)
             assert "❌ Test case failed" in text and "CheckFailed: " in text, text
-            assert UNFILLED[name] in text, text
+            assert UNFILLED[name] in " ".join(text.split()), text
             report.append(f"student  {name:14s} FAILS: {text.split('CheckFailed: ')[1][:90]}")
         # 2. the reference solutions, from the autograder version, into the answer cells
         tags = [c.metadata.get("tags", []) for c in nb.cells]
@@ -450,7 +453,7 @@ def test_grade_notebook_grades_a_submission(tmp_path):
     results = {r.exercise: r for r in grade_notebook(path)}
     assert set(results) == {"wrap_angle", "heading_error"}
     assert not results["wrap_angle"].passed
-    assert "half-open" in results["wrap_angle"].message
+    assert "half-open" in " ".join(results["wrap_angle"].message.split())
     assert results["heading_error"].passed, results["heading_error"].message
 
     plain = tmp_path / "plain.ipynb"

@@ -35,6 +35,7 @@ import math
 import numbers
 import re
 import signal
+import textwrap
 import threading
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -265,13 +266,41 @@ def _placeholder(name: str, value: Any) -> str | None:
 _TAG_START = re.compile(r"<(?=[A-Za-z/!?])")
 
 
+#: Width the messages are wrapped to (JupyterLab breaks a long line of a <pre> mid-word).
+MESSAGE_WIDTH = 88
+
+
+def _wrap(message: str) -> str:
+    """Wrap each line of a message; a ``  - `` item keeps its hanging indent."""
+    out = []
+    message = _UNIT.sub("\\1\u00a0\\2", message)  # keep a number with its unit
+    for line in message.splitlines():
+        stripped = line.lstrip()
+        lead = line[: len(line) - len(stripped)]
+        hang = lead + ("  " if stripped.startswith("- ") else "")
+        out.append(
+            textwrap.fill(
+                stripped,
+                MESSAGE_WIDTH,
+                initial_indent=lead,
+                subsequent_indent=hang,
+                break_on_hyphens=False,
+                break_long_words=False,
+            )
+        )
+    return "\n".join(out).replace("\u00a0", " ")
+
+
+_UNIT = re.compile(r"(\d) (s|m|m/s)\b")
+
+
 def _done(
     exercise: str, passed: bool, message: str, start: float, **details: Any
 ) -> CheckResult:
     return CheckResult(
         exercise,
         passed,
-        _TAG_START.sub("\u2039", message),
+        _wrap(_TAG_START.sub("\u2039", message)),
         details=details,
         seconds=time.perf_counter() - start,
     )
