@@ -409,7 +409,8 @@ def test_student_version_fails_every_check_then_the_reference_passes(built, note
             text = check_output(cell)
             assert "❌ Test case failed" in text and "CheckFailed: " in text, text
             assert UNFILLED[name] in " ".join(text.split()), text
-            report.append(f"student  {name:14s} FAILS: {text.split('CheckFailed: ')[1][:90]}")
+            said = " ".join(text.split("CheckFailed: ")[1].split())
+            report.append(f"student  {name:14s} fails:  {said[:100]}")
         # 2. the reference solutions, from the autograder version, into the answer cells
         tags = [c.metadata.get("tags", []) for c in nb.cells]
         answers = [i for i, t in enumerate(tags) if "otter_answer_cell" in t]
@@ -427,7 +428,8 @@ def test_student_version_fails_every_check_then_the_reference_passes(built, note
             client.execute_cell(cell, nb.cells.index(cell))
             text = check_output(cell)
             assert "All test cases passed!" in text, text
-            report.append(f"filled   {name:14s} passes: {text.splitlines()[0][:90]}")
+            said = " ".join(text.split(" results: All test cases passed!")[0].split())
+            report.append(f"filled   {name:14s} passes: {said[:100]}")
     print("\n".join(report))
 
 
