@@ -250,10 +250,12 @@ def _fault_list(faults: object) -> list[Faults] | None:
             or f.command_latency_ticks
             or f.odometry_latency
             or (f.odometry_latency_ticks)
+            or f.has_bias
         ):
             raise InputError(
-                "run_batch does not vectorise command or odometry latency: run those missions "
-                "with run_mission(robot=FaultyBurger(profile, faults=...))"
+                "run_batch does not vectorise command or odometry latency, nor an odometry "
+                "bias: run those missions with run_mission(robot=FaultyBurger(profile, "
+                "faults=...))"
             )
     if not items:
         raise InputError("faults is an empty list: give one Faults or one per mission")

@@ -163,6 +163,12 @@ class Faults:
         Probability that an odometry message is lost, in [0, 1).
     seed : int
         Seed of the noise and the drops.
+    odom_bias : (float, float, float)
+        A constant error added to odometry x, y (m) and theta (rad) from ``bias_start`` on:
+        the robot is not where its odometry says (the closed-loop check of
+        :mod:`turtlesim2d.closedloop` injects one mid-leg and watches the commands react).
+    bias_start : float
+        Simulated time from which ``odom_bias`` applies (s).
 
     Examples
     --------
@@ -182,6 +188,8 @@ class Faults:
     odometry_latency_ticks: int = 0
     drop_probability: float = 0.0
     seed: int = 0
+    odom_bias: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    bias_start: float = 0.0
 
     def __post_init__(self) -> None:
         try:
@@ -214,6 +222,17 @@ class Faults:
             "drop_probability",
             _number("drop_probability", self.drop_probability, low=0.0, high=1.0, high_open=True),
         )
+        try:
+            bias = tuple(self.odom_bias)
+        except TypeError:
+            bias = ()
+        if len(bias) != 3:
+            raise InputError(
+                f"odom_bias must be three errors (x m, y m, theta rad), not {self.odom_bias!r}"
+            )
+        object.__setattr__(self, "odom_bias",
+                           tuple(_number(f"odom_bias[{i}]", b) for i, b in enumerate(bias)))
+        object.__setattr__(self, "bias_start", _number("bias_start", self.bias_start, low=0.0))
         if isinstance(self.seed, bool) or not isinstance(self.seed, int | np.integer):
             raise InputError(f"seed must be a whole number, not {self.seed!r}")
         if self.seed < 0:
@@ -232,7 +251,13 @@ class Faults:
             and self.odometry_latency == 0
             and self.odometry_latency_ticks == 0
             and self.drop_probability == 0
+            and not self.has_bias
         )
+
+    @property
+    def has_bias(self) -> bool:
+        """True when an odometry bias is set."""
+        return any(b != 0 for b in self.odom_bias)
 
     @property
     def has_noise(self) -> bool:
@@ -284,6 +309,7 @@ class Faults:
         """Return the faults as plain JSON-ready types."""
         d = asdict(self)
         d["odom_noise"] = list(self.odom_noise)
+        d["odom_bias"] = list(self.odom_bias)
         d["wheel_scale"] = list(self.wheel_scale)  # type: ignore[arg-type]
         if self.slip is not None:
             d["slip"]["scale"] = list(self.slip.scale)  # type: ignore[arg-type]
@@ -313,6 +339,11 @@ class Faults:
             parts.append(f"odometry latency {self.odometry_latency_ticks} updates")
         if self.drop_probability:
             parts.append(f"{100 * self.drop_probability:g} % odometry dropped")
+        if self.has_bias:
+            bx, by, bt = self.odom_bias
+            parts.append(
+                f"odometry off by ({bx:g}, {by:g}) m, {bt:g} rad from {self.bias_start:g} s"
+            )
         return ", ".join(parts) if parts else "no faults"
 
 
@@ -430,6 +461,7 @@ class FaultyBurger(Burger):
         if not isinstance(faults, Faults):
             raise InputError(f"faults must be a turtlesim2d.faults.Faults, not {faults!r}")
         self.faults = faults
+        self._bias_start_ns = round(faults.bias_start * NS_PER_S)
         self._streams = FaultStreams(faults)
         self._n_published = 0
         self._cmd_queue: deque[tuple[int, float, float]] = deque()  # (due ns, v, omega)
@@ -524,12 +556,14 @@ class FaultyBurger(Burger):
         f = self.faults
         if f.drop_probability and self._streams.dropped(k + 1)[k]:
             return None
-        if not f.has_noise:
-            return msg
-        nx, ny, nth = self._streams.noise(k + 1)[k]
-        return replace(
-            msg, x=msg.x + float(nx), y=msg.y + float(ny), theta=wrap_angle(msg.theta + float(nth))
-        )
+        if f.has_noise:
+            nx, ny, nth = self._streams.noise(k + 1)[k]
+            msg = replace(msg, x=msg.x + float(nx), y=msg.y + float(ny),
+                          theta=wrap_angle(msg.theta + float(nth)))
+        if f.has_bias and msg.stamp_ns >= self._bias_start_ns:
+            bx, by, bt = f.odom_bias
+            msg = replace(msg, x=msg.x + bx, y=msg.y + by, theta=wrap_angle(msg.theta + bt))
+        return msg
 
     def _queue_odometry(self, truth: Odometry) -> None:
         msg = self._disturb(truth)

@@ -13,6 +13,7 @@ from __future__ import annotations
 import errno
 import json
 import math
+import os
 import shutil
 import signal
 import tempfile
@@ -25,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from turtlesim2d.assignment import TIME_LIMIT
+from turtlesim2d.assignment import POINTS_PER_VERTEX, TIME_LIMIT
 from turtlesim2d.errors import InputError
 from turtlesim2d.grading import Grade, grade
 from turtlesim2d.model import PROFILES, get_profile
@@ -127,6 +128,9 @@ class ScriptResult:
         How much it printed in all (bytes).
     sandbox : dict
         What confined it: :func:`turtlesim2d.runtime.sandbox.describe`.
+    command_log : numpy.ndarray
+        Every ``cmd_vel`` the robot took, as the grader recorded it: rows (t s, v m/s,
+        omega rad/s).
     """
 
     script: Path
@@ -156,6 +160,44 @@ class ScriptResult:
     output: str = ""
     output_bytes: int = 0
     sandbox: dict[str, Any] = field(default_factory=dict)
+    command_log: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+
+    @property
+    def readings(self) -> dict[str, Any]:
+        """The rubric's readings: vertices and points under each reading of "in order".
+
+        ``nominal``: a missed vertex costs only its own points (the kit's reading);
+        ``strict_in_order``: vertices count only up to the first one missed; ``own_log``:
+        graded on the script's own ``trajectory.csv`` (None if it wrote none).
+        """
+        g = self.grade
+        strict = 0
+        for v in g.vertices:
+            if not v.reached:
+                break
+            strict += 1
+        per, on_time = POINTS_PER_VERTEX, g.points["on_time"]
+        own = None
+        if self.script_trajectory is not None and len(self.script_trajectory):
+            own = grade(self.script_trajectory, mission_time=self.mission_time,
+                        timed_out=self.timed_out, exited=self.exited).vertices_reached
+        return {
+            "nominal": {"vertices": g.vertices_reached, "score": g.score},
+            "strict_in_order": {"vertices": strict, "score": strict * per + on_time},
+            "own_log": None if own is None else {"vertices": own, "score": own * per + on_time},
+        }
+
+    def readings_line(self) -> str | None:
+        """Return e.g. ``"3/4; 1/4 under the strict in-order reading"``, or None if all agree."""
+        r = self.readings
+        n = len(self.grade.vertices)
+        parts = [f"{r['nominal']['vertices']}/{n}"]
+        if r["strict_in_order"]["vertices"] != r["nominal"]["vertices"]:
+            parts.append(f"{r['strict_in_order']['vertices']}/{n} under the strict in-order "
+                         "reading (no vertex counts after the first one missed)")
+        if r["own_log"] is not None and r["own_log"]["vertices"] != r["nominal"]["vertices"]:
+            parts.append(f"{r['own_log']['vertices']}/{n} if graded on its own trajectory.csv")
+        return "; ".join(parts) if len(parts) > 1 else None
 
     def output_tail(self, lines: int = 20, chars: int = 4000) -> str:
         """Return the last lines of the script's output (stdout and stderr, as they came).
@@ -212,6 +254,7 @@ class ScriptResult:
             traceback=self.traceback,
             notes=list(self.notes),
             wall_time=float(self.wall_time),
+            readings=self.readings,
             output=self.output_tail(lines=40),
             output_bytes=int(self.output_bytes),
             sandbox=self.sandbox,
@@ -270,6 +313,9 @@ class ScriptResult:
             )
         )
         lines.extend(_wrap(f"note: {n}") for n in self.notes)
+        readings = self.readings_line()
+        if readings:
+            lines.append(_wrap(f"the rubric's readings: {readings}"))
         if self.sandbox:
             lines.append(_wrap(f"sandbox: {sandbox_summary(self.sandbox)}"))
         tail = self.output_tail()
@@ -667,6 +713,8 @@ def build_result(raw: RawRun, script: Path, profile: str, time_limit: float) -> 
         output=raw.output,
         output_bytes=raw.output_bytes,
         sandbox=raw.sandbox,
+        command_log=np.asarray(info.get("command_log") or np.zeros((0, 3)),
+                               dtype=float).reshape(-1, 3),
     )
 
 
@@ -830,16 +878,22 @@ def grade_folder(
     time_limit: float = TIME_LIMIT,
     wall_limit: float = WALL_LIMIT,
     outdir: str | Path | None = None,
+    workers: int | None = None,
+    limits: Any = None,
     **overrides: Any,
 ) -> list[ScriptResult]:
-    """Grade every script of a folder (see :func:`find_scripts`), one after the other.
+    """Grade every script of a folder (see :func:`find_scripts`), several at once.
+
+    Each script runs in its own box and reads only its own submission: a subfolder of the
+    graded folder (``alice/closed_loop.py``, the layout of a Gradescope export), or a
+    private copy of itself when it lies loose beside others.
 
     Parameters
     ----------
     folder : str or pathlib.Path
         The folder of submissions.
     ros : bool
-        Run against real ROS 1 (see :func:`grade_script`).
+        Run against real ROS 1 (see :func:`grade_script`); one script at a time.
     profile : str
         Simulator profile.
     time_limit : float
@@ -848,6 +902,10 @@ def grade_folder(
         Wall-clock guard of each run (s).
     outdir : str or pathlib.Path, optional
         If given, each result's files go into ``outdir/<relative folder>/``.
+    workers : int, optional
+        Scripts graded at once (default: one per core; each keeps to its own CPU).
+    limits : turtlesim2d.runtime.sandbox.Limits, optional
+        What each script's box may use.
     **overrides
         Profile options to change.
 
@@ -865,17 +923,26 @@ def grade_folder(
     scripts = find_scripts(root)
     if not scripts:
         raise InputError(f"{root}: no Python script that uses rospy was found in this folder")
-    results = []
-    for s in scripts:
-        sub = None if outdir is None else Path(outdir) / s.parent.relative_to(root)
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise InputError(f"workers must be a whole number >= 1, not {workers!r}")
+    n = 1 if ros else min(workers or (os.cpu_count() or 1), len(scripts))
+
+    def one(s: Path) -> ScriptResult:
         with _own_submission(root, s) as (script, submission):
             result = grade_script(script, ros=ros, profile=profile, time_limit=time_limit,
-                                  wall_limit=wall_limit, submission=submission, **overrides)
+                                  wall_limit=wall_limit, submission=submission, limits=limits,
+                                  **overrides)
         result.script = s
-        if sub is not None:
-            result.save(sub)
-        results.append(result)
-    return results
+        if outdir is not None:
+            result.save(Path(outdir) / s.parent.relative_to(root))
+        return result
+
+    if n == 1:
+        return [one(s) for s in scripts]
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=n, thread_name_prefix="turtlesim2d-grade") as pool:
+        return list(pool.map(one, scripts))
 
 
 @contextmanager

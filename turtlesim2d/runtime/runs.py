@@ -542,6 +542,7 @@ def _inprocess_info(sim: Any, report: dict[str, Any], t_end: int) -> dict[str, A
         resets=sim.resets,
         first_command_t=None if sim.first_command_ns is None else sim.first_command_ns / NS,
         bad_commands=sim.bad_commands,
+        command_log=[[t / NS, v, w] for t, v, w in sim.command_log],
         process_exit_code=report.get("exit_code"),
         process_signal=report.get("signal"),
         stopped=report.get("stopped"),

@@ -49,6 +49,8 @@ class Simulation:
         /cmd_vel and /reset messages the robot took.
     last_command : tuple of float
         The last command taken (v, omega).
+    command_log : list of (int, float, float)
+        Every command taken: (ns, v, omega).
     first_command_ns : int or None
         When the first one came.
     bad_commands : list
@@ -84,6 +86,7 @@ class Simulation:
         self.killed: str | None = None
         self.violation: str | None = None
         self.account: dict[str, Any] = {}
+        self.command_log: list[tuple[int, float, float]] = []
         self.requests = 0
         self._batch: list[tuple[Any, ...]] | None = None
         self._batch_target = (0, 0)
@@ -196,7 +199,7 @@ class Simulation:
 
     def _snapshot(self) -> tuple[Any, ...]:
         return (self.robot.snapshot(), self.limit_hit, self.killed, self.commands,
-                self.resets, self.last_command, self.first_command_ns)
+                self.resets, self.last_command, self.first_command_ns, len(self.command_log))
 
     def _back(self, k: int) -> None:
         """Go back to the state after update ``k`` of the last b"P" (it may, once).
@@ -209,7 +212,8 @@ class Simulation:
         if batch is None or not 0 <= k <= self._batch_size:
             raise channel.ChannelError(f"a step back to update {k} of no run ahead")
         state, self.limit_hit, self.killed, *rest = batch[0]
-        self.commands, self.resets, self.last_command, self.first_command_ns = rest
+        self.commands, self.resets, self.last_command, self.first_command_ns, logged = rest
+        del self.command_log[logged:]
         robot = self.robot
         robot.restore(state)
         for _ in range(k):
@@ -223,6 +227,7 @@ class Simulation:
                 self.bad_commands.append((self.now_ns / NS, v, w))
             return
         self.robot.command(v, w)
+        self.command_log.append((self.now_ns, v, w))
         self.commands += 1
         self.last_command = (v, w)
         if self.first_command_ns is None:
