@@ -24,6 +24,7 @@ import json
 import math
 import os
 import sys
+import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import NoReturn
@@ -239,7 +240,7 @@ def _save_plot(result, path: str, grade) -> Path:
 
 def _cmd_grade_script(args: argparse.Namespace, path: Path) -> int:
     """``grade closed_loop.py`` or ``grade FOLDER``: run the script(s), grade the ground truth."""
-    from turtlesim2d.runtime import folder_table, grade_folder, grade_script
+    from turtlesim2d.runtime import grade_script
 
     kwargs = {"ros": args.ros, "profile": args.profile, "outdir": args.out,
               "limits": _limits(args), "wall_limit": args.wall}
@@ -248,25 +249,79 @@ def _cmd_grade_script(args: argparse.Namespace, path: Path) -> int:
             raise InputError("the script's arguments (after --) go with one closed_loop.py, "
                              "not a folder")
         kwargs["args"] = args.script_args
+    if path.is_dir():
+        return _cmd_grade_folder(args, path, kwargs)
+    if isinstance(args.csv, str):
+        raise InputError(f"--csv {args.csv}: a gradebook has one row per submission, so give "
+                         "a folder of them (for a trajectory, --csv takes no file)")
     if args.robust:
         return _cmd_grade_robust(args, path)
-    if path.is_dir():
-        results = grade_folder(path, **kwargs)
-        if args.json:
-            _print_json({"folder": str(path), "scripts": [r.to_dict() for r in results]})
-        else:
-            for r in results:
-                print(r.report())
-                print()
-            print(folder_table(results, path))
-        return 0
     result = grade_script(path, **kwargs)
+    check = _closed_loop(args, path, result, kwargs)
     if args.json:
-        _print_json(result.to_dict())
+        data = result.to_dict()
+        data["closed_loop"] = None if check is None else check.to_dict()
+        _print_json(data)
     else:
         print(result.report())
+        _print_check(check)
         if args.out:
             print(f"wrote its ground truth, its own trajectory.csv, JSON and plot to {args.out}")
+    return 0
+
+
+def _closed_loop(args: argparse.Namespace, path: Path, result: object,
+                 kwargs: dict) -> object | None:
+    """Return the closed-loop check of one script, unless --no-closed-loop (in-process)."""
+    if not args.closed_loop or args.ros:
+        return None
+    from turtlesim2d.closedloop import check_closed_loop
+
+    options = {k: v for k, v in kwargs.items() if k not in ("ros", "outdir")}
+    return check_closed_loop(path, nominal=result, **options)
+
+
+def _print_check(check: object | None) -> None:
+    if check is None:
+        return
+    import textwrap
+
+    text = f"closed-loop check: {check.verdict}: {check.why}"  # type: ignore[attr-defined]
+    print(textwrap.fill(text, 88, subsequent_indent="    "))
+
+
+def _cmd_grade_folder(args: argparse.Namespace, path: Path, kwargs: dict) -> int:
+    """``grade FOLDER``: every script at once; a table, JSON, or a gradebook CSV."""
+    from turtlesim2d.gradebook import gradebook_rows, write_gradebook
+    from turtlesim2d.runtime import folder_table, grade_folder
+
+    if args.robust:
+        raise InputError("--robust grades one script at a time: give its closed_loop.py")
+    if args.csv is True:
+        raise InputError("--csv with a folder writes its gradebook: give the file, e.g. "
+                         "--csv grades.csv")
+    out = _output_folder("--csv", args.csv) if args.csv else None
+    results = grade_folder(path, workers=args.workers, **kwargs)
+    checks = {}
+    if args.closed_loop_folder:
+        from turtlesim2d.closedloop import check_closed_loop
+
+        options = {k: v for k, v in kwargs.items() if k not in ("ros", "outdir")}
+        checks = {r.script: check_closed_loop(r.script, nominal=r, **options) for r in results}
+    rows = gradebook_rows(results, path, checks=checks)
+    if out is not None:
+        write_gradebook(out, rows)
+    if args.json:
+        data = {"folder": str(path), "scripts": [r.to_dict() for r in results], "rows": rows}
+        _print_json(data)
+        return 0
+    for r in results:
+        print(r.report())
+        _print_check(checks.get(r.script))
+        print()
+    print(folder_table(results, path))
+    if out is not None:
+        print(f"wrote the gradebook ({len(rows)} rows) to {out}")
     return 0
 
 
@@ -274,8 +329,6 @@ def _cmd_grade_robust(args: argparse.Namespace, path: Path) -> int:
     """``grade closed_loop.py --robust``: the verdict under the ensemble of Gazebo variants."""
     from turtlesim2d.robust import robust_script
 
-    if path.is_dir():
-        raise InputError("--robust grades one script at a time: give its closed_loop.py")
     if args.ros:
         raise InputError("--robust runs the variants in-process: leave out --ros")
     if args.profile != "gazebo":
@@ -283,14 +336,18 @@ def _cmd_grade_robust(args: argparse.Namespace, path: Path) -> int:
     robustness = robust_script(path, seed=args.seed, limits=_limits(args),
                                wall_limit=args.wall, args=args.script_args or None)
     result = robustness.nominal.run_result
+    check = _closed_loop(args, path, result, {"limits": _limits(args), "wall_limit": args.wall,
+                                             "args": args.script_args or None})
     if args.out:
         result.save(args.out)
     if args.json:
         data = result.to_dict()
         data["robustness"] = robustness.to_dict()
+        data["closed_loop"] = None if check is None else check.to_dict()
         _print_json(data)
     else:
         print(result.report())
+        _print_check(check)
         n = robustness.n_variants
         print(f"\nRobustness ({n} plausible Gazebo variants, seed {args.seed}):")
         print(robustness.table())
@@ -363,7 +420,7 @@ def _cmd_grade(args: argparse.Namespace) -> int:
     from turtlesim2d.trajectory import load_csv
 
     path = Path(args.file)
-    if not args.csv and (path.suffix.lower() == ".py" or path.is_dir()):
+    if args.csv is not True and (path.suffix.lower() == ".py" or path.is_dir()):
         return _cmd_grade_script(args, path)
     if args.ros or args.out:
         raise InputError("--ros and --out apply to a closed_loop.py or a folder of scripts")
@@ -372,7 +429,7 @@ def _cmd_grade(args: argparse.Namespace) -> int:
             "--robust re-runs a script under each variant, and a trajectory cannot be re-run: "
             "give the closed_loop.py (or use `turtlesim2d mission --robust` for gains)"
         )
-    if path.suffix.lower() != ".csv" and not args.csv:
+    if path.suffix.lower() != ".csv" and args.csv is not True:
         raise InputError(
             f"{path}: expected a trajectory .csv file (use --csv to grade a file with "
             "another ending as a trajectory)"
@@ -443,6 +500,83 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     for path in written:
         print(f"wrote {path}")
     return 0
+
+
+def _cmd_autograder(args: argparse.Namespace) -> int:
+    """``autograder build`` / ``run`` / ``selftest``: the Gradescope autograder."""
+    from turtlesim2d import autograder as ag
+
+    if args.action == "build":
+        _output_folder("-o", args.output)
+        config = ag.AutograderConfig(
+            profile=args.profile, time_limit=args.time_limit, robust=args.robust,
+            closed_loop=args.closed_loop, open_loop_penalty=args.open_loop_penalty,
+            points_per_vertex=args.points_per_vertex, points_on_time=args.points_on_time,
+            visibility=args.visibility,
+        )
+        out = ag.build(args.output, config)
+        print(f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB): upload it on Gradescope's "
+              "Configure Autograder page (Ubuntu 22.04 base image)")
+        return 0
+    if args.action == "selftest":
+        data = ag.selftest(args.source)
+        print(f"the reference solution scores {data['score']:g}: the autograder works here")
+        return 0
+    if args.root is None and args.submission is None:
+        raise InputError("autograder run needs --root DIR (laid out like /autograder) or "
+                         "--submission DIR (your own folder, to see what Gradescope will say)")
+    config = ag.AutograderConfig.load(args.config) if args.config else None
+    if args.root is None:  # the student's pre-check
+        with tempfile.TemporaryDirectory(prefix="turtlesim2d-precheck-") as tmp:
+            data = ag.run(tmp, submission=args.submission, config=config)
+    else:
+        data = ag.run(args.root, submission=args.submission, config=config)
+    if args.json:
+        _print_json(data)
+    else:
+        print(ag.summarize(data))
+        if args.root is not None:
+            print(f"\nwrote {Path(args.root) / 'results' / 'results.json'}")
+    return 0
+
+
+def _add_autograder_parser(sub: argparse._SubParsersAction) -> None:
+    a = sub.add_parser("autograder", help="the course's Gradescope autograder: build the zip, "
+                       "run it on a folder, or pre-check a submission")
+    actions = a.add_subparsers(dest="action", metavar="ACTION", required=True)
+    b = actions.add_parser("build", help="write autograder.zip for Gradescope")
+    b.add_argument("-o", "--output", default="autograder.zip", metavar="ZIP",
+                   help="the zip to write (%(default)s)")
+    b.add_argument("--profile", choices=sorted(PROFILES), default="gazebo",
+                   help="the robot graded on (%(default)s)")
+    b.add_argument("--time-limit", type=_positive, default=240.0, metavar="S",
+                   help="simulated seconds a script may run (%(default)g)")
+    b.add_argument("--no-robust", dest="robust", action="store_false",
+                   help="leave out the robustness grading (12 more runs)")
+    b.add_argument("--no-closed-loop", dest="closed_loop", action="store_false",
+                   help="leave out the closed-loop check (2 more runs)")
+    b.add_argument("--open-loop-penalty", type=_number, default=0.0, metavar="POINTS",
+                   help="points off when the check finds open loop (0: only reported)")
+    b.add_argument("--points-per-vertex", type=_number, default=12.5, metavar="POINTS",
+                   help="(%(default)g)")
+    b.add_argument("--points-on-time", type=_number, default=10.0, metavar="POINTS",
+                   help="for finishing on time and exiting by itself (%(default)g)")
+    b.add_argument("--visibility", default="visible",
+                   choices=("visible", "hidden", "after_due_date", "after_published"),
+                   help="when students see the tests (%(default)s)")
+    r = actions.add_parser("run", help="grade a folder laid out like /autograder, or your own "
+                           "submission folder (what Gradescope will say)")
+    r.add_argument("--root", default=None, metavar="DIR",
+                   help="a folder laid out like /autograder: submission/, results/, source/")
+    r.add_argument("--submission", default=None, metavar="DIR",
+                   help="grade this folder (your closed_loop.py and ros4_report.pdf)")
+    r.add_argument("--config", default=None, metavar="autograder.json",
+                   help="the course's settings (default: ROOT/source/autograder.json)")
+    r.add_argument("--json", action="store_true", help="print results.json")
+    t = actions.add_parser("selftest", help="grade the zip's reference solution (setup.sh)")
+    t.add_argument("--source", default="/autograder/source", metavar="DIR",
+                   help="the unpacked zip (%(default)s)")
+    a.set_defaults(func=_cmd_autograder)
 
 
 def _seed(text: str) -> int:
@@ -576,12 +710,38 @@ def build_parser() -> argparse.ArgumentParser:
         help="mission time, s, when the file has no time column",
     )
     g.add_argument(
-        "--csv", action="store_true", help="treat FILE as a trajectory CSV whatever its name"
+        "--csv",
+        nargs="?",
+        const=True,
+        default=None,
+        metavar="GRADES.csv",
+        help="for a folder: write the gradebook here, one row per submission (names and ids "
+        "from a Gradescope export's submission_metadata.yml); for a file: grade it as a "
+        "trajectory CSV whatever its name",
     )
     g.add_argument("--json", action="store_true", help="print one JSON object")
+    g.add_argument(
+        "--no-closed-loop",
+        dest="closed_loop",
+        action="store_false",
+        help="for one script: leave out the closed-loop check (two more runs with its "
+        "odometry made to lie; see README: open loop)",
+    )
+    g.add_argument(
+        "--closed-loop",
+        dest="closed_loop_folder",
+        action="store_true",
+        help="for a folder: run the closed-loop check on every script too",
+    )
+    g.add_argument(
+        "--workers", type=int, default=None,
+        help="for a folder: scripts graded at once (default: one per core)",
+    )
     _add_box_arguments(g)
     _add_robust_arguments(g)
     g.set_defaults(func=_cmd_grade)
+
+    _add_autograder_parser(sub)
 
     w = sub.add_parser(
         "sweep", help="fly the square for a (Kp, Kd) grid and map time, error and score"
