@@ -37,7 +37,6 @@ if TYPE_CHECKING:
 __all__ = [
     "OutputCapture",
     "RawRun",
-    "kit_pythonpath",
     "read_script_file",
     "remove_scratch",
     "run_inprocess",
@@ -106,24 +105,6 @@ class RawRun:
     output: str = ""
     output_bytes: int = 0
     sandbox: dict[str, Any] = field(default_factory=dict)
-
-
-def kit_pythonpath(env: dict[str, str] | None = None) -> str:
-    """Return a ``PYTHONPATH`` value that puts the kit first.
-
-    Parameters
-    ----------
-    env : dict, optional
-        Environment to extend (``os.environ`` by default).
-
-    Returns
-    -------
-    str
-        The kit's import root, then the existing ``PYTHONPATH`` entries.
-    """
-    env = os.environ if env is None else env
-    parts = [str(KIT_ROOT)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
-    return os.pathsep.join(dict.fromkeys(parts))
 
 
 def stop_process_group(
