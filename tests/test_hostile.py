@@ -103,8 +103,8 @@ def no_box_left() -> None:
     """No keeper and no process of a box is left (the warm keeper itself stays)."""
     server = sb._WARM.get("server")
     warm = f"{server.proc.pid}: " if server is not None else None
-    left = [p for p in processes_with("script_side/boot.py", "runtime/sandbox.py")
-            if warm is None or not p.startswith(warm)]
+    ours = str(Path(sb.__file__).resolve())  # this checkout's keepers, not another's
+    left = [p for p in processes_with(ours) if warm is None or not p.startswith(warm)]
     assert left == []
 
 
