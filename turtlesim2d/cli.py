@@ -420,7 +420,7 @@ def _cmd_grade(args: argparse.Namespace) -> int:
     from turtlesim2d.trajectory import load_csv
 
     path = Path(args.file)
-    if args.csv is not True and (path.suffix.lower() == ".py" or path.is_dir()):
+    if path.is_dir() or (args.csv is not True and path.suffix.lower() == ".py"):
         return _cmd_grade_script(args, path)
     if args.ros or args.out:
         raise InputError("--ros and --out apply to a closed_loop.py or a folder of scripts")
