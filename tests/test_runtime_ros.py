@@ -214,6 +214,7 @@ def test_stub_messages_have_the_real_layout():
         ],
         "nav_msgs.msg": ["Odometry", "Path"],
         "rosgraph_msgs.msg": ["Clock"],
+        "tf2_msgs.msg": ["TFMessage"],
     }  # fmt: skip
     code = textwrap.dedent(
         f"""

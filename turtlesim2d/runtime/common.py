@@ -161,16 +161,16 @@ def diagnose(
                 )
             return (
                 f"it imports '{mod.group(1)}', which is not installed here: the in-process "
-                "stand-in provides rospy, tf, genpy, std_msgs, geometry_msgs, nav_msgs and "
-                f"rosgraph_msgs; install '{top}' for the Python that runs the script, grade "
-                "with --ros, or drop the import"
+                "stand-in provides rospy, tf, tf2_ros, genpy, std_msgs, geometry_msgs, "
+                f"nav_msgs, rosgraph_msgs and tf2_msgs; install '{top}' for the Python that "
+                "runs the script, grade with --ros, or drop the import"
             )
         cannot = re.search(r"cannot import name '([^']+)' from '([^']+)'", message)
         if cannot:
             return (
                 f"it imports {cannot.group(1)} from {cannot.group(2)}, which does not have it "
                 "(check the spelling; the stand-in has the messages of std_msgs, "
-                "geometry_msgs, nav_msgs and rosgraph_msgs)"
+                "geometry_msgs, nav_msgs, rosgraph_msgs and tf2_msgs)"
             )
         return f"an import failed ({name}: {message})"
     return f"it crashed with {name}: {message}"

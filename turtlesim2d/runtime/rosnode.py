@@ -2,18 +2,21 @@
 
 Run by :func:`turtlesim2d.runtime.ros.run_ros` under Debian's ``/usr/bin/python3`` (which
 has rospy) as ``python3 rosnode.py CONFIG.json``, with the kit on ``PYTHONPATH``. As node
-``/gazebo`` it publishes ``odom`` (nav_msgs/Odometry at the plugin's 30 Hz) and ``/clock``,
-and subscribes to ``/cmd_vel`` and ``/reset`` and TurtleBot2's ``cmd_vel_mux/input/navi``
-and ``mobile_base/commands/reset_odometry``.
+``/gazebo`` it publishes ``odom`` (nav_msgs/Odometry at the plugin's 30 Hz), the
+``odom`` -> ``base_footprint`` transform on ``/tf`` (tf2_msgs/TFMessage, one per odometry
+update, stamped with it and with its pose, as gazebo_ros_diff_drive with ``publishTf``
+broadcasts it) and ``/clock``, and subscribes to ``/cmd_vel`` and ``/reset`` and
+TurtleBot2's ``cmd_vel_mux/input/navi`` and ``mobile_base/commands/reset_odometry``.
 
 Lock-step: the clock holds at its start until the script's node subscribes to ``/clock``.
 Then, each control period (0.1 s), the node runs the plugin updates of the period and
-publishes their odometry, waits until the script has taken them (every thread of the
-script's process and every receive thread of this one blocked), publishes ``/clock``, and
-waits again until the script is blocked (it has published its command and sleeps) before
-the next period; a script that never blocks is stepped over after 20 ms of wall time. The
-clock is kept in integer nanoseconds, the publishers are synchronous (``queue_size=None``)
-and use TCP_NODELAY, so a mission's result does not depend on the machine's load.
+publishes their transforms and odometry, waits until the script has taken them (it
+acknowledges each, see ``ros_site``; else every thread of the script's process and every
+receive thread of this one blocked), publishes ``/clock``, and waits again until the
+script is blocked (it has published its command and sleeps) before the next period; a
+script that never blocks is stepped over after 20 ms of wall time. The clock is kept in
+integer nanoseconds, the publishers are synchronous (``queue_size=None``) and use
+TCP_NODELAY, so a mission's result does not depend on the machine's load.
 
 At the time limit the node sends the script SIGINT (rospy shuts down as on Ctrl-C) and,
 if it is still running 10 s of simulated time later, SIGKILL. The script's end is when its
@@ -161,7 +164,7 @@ class SimNode:
         self.script_ended = False
         #: Read end of the pipe on which the script acknowledges odometry and clock messages.
         self.ack_fd: int | None = cfg.get("ack_fd")
-        self.acked = {b"o": 0, b"c": -1}
+        self.acked = {b"o": 0, b"c": -1, b"t": -1}
         self._ack_buffer = b""
 
     def note(self, text: str) -> None:
@@ -321,8 +324,9 @@ class SimNode:
     def wait_ack(self, pid: int, kind: bytes, value: int) -> bool:
         """Wait until the script has acknowledged message ``value`` of ``kind`` (see ros_site).
 
-        ``kind`` is ``b"o"`` (odometry, ``value`` its ``header.seq``) or ``b"c"`` (the clock,
-        ``value`` in ns). Returns False if it did not within :data:`ACK_TIMEOUT`.
+        ``kind`` is ``b"o"`` (odometry, ``value`` its ``header.seq``), ``b"t"`` (``/tf``,
+        ``value`` the transform's stamp in ns) or ``b"c"`` (the clock, ``value`` in ns).
+        Returns False if it did not within :data:`ACK_TIMEOUT`.
         """
         deadline = time.monotonic() + ACK_TIMEOUT
         while self.acked[kind] < value:
@@ -335,11 +339,20 @@ class SimNode:
             self._read_acks(min(left, 0.01))
         return True
 
-    def take_odometry(self, pid: int, odom_pub: Any) -> str:
-        """Wait until the script has taken the odometry just sent (acknowledged, or idle)."""
+    def take_odometry(self, pid: int, odom_pub: Any, tf_sent: int = -1) -> str:
+        """Wait until the script has taken the odometry just sent (acknowledged, or idle).
+
+        ``tf_sent`` is the stamp (ns) of the last transform sent on ``/tf`` to a subscriber of
+        the script (-1: none): a script that reads its pose from tf only acknowledges those.
+        """
         # rospy numbers the messages it sends to connected subscribers (header.seq).
         sent = odom_pub.impl.seq
-        if sent > self.acked[b"o"] and self.wait_ack(pid, b"o", sent):
+        waits = []
+        if sent > self.acked[b"o"]:
+            waits.append((b"o", sent))
+        if tf_sent > self.acked[b"t"]:
+            waits.append((b"t", tf_sent))
+        if waits and all(self.wait_ack(pid, kind, value) for kind, value in waits):
             return "acknowledged"
         how = self.wait_idle(pid, ODOM_TIMEOUT, wake_on_message=False, check_graph=False)
         if how == "timeout":
@@ -392,10 +405,11 @@ class SimNode:
 
         import rospy
         import rospy.impl.tcpros_pubsub as tp
-        from geometry_msgs.msg import Twist
+        from geometry_msgs.msg import TransformStamped, Twist
         from nav_msgs.msg import Odometry
         from rosgraph_msgs.msg import Clock
         from std_msgs.msg import Empty
+        from tf2_msgs.msg import TFMessage
 
         from turtlesim2d.model import Burger
         from turtlesim2d.runtime.channel import CMD_VEL_TOPICS, RESET_TOPICS, fill_odometry
@@ -423,7 +437,8 @@ class SimNode:
         self.master = xmlrpc.client.ServerProxy(os.environ["ROS_MASTER_URI"])
         clock_pub = rospy.Publisher("/clock", Clock, queue_size=None)
         odom_pub = rospy.Publisher("odom", Odometry, queue_size=None)
-        self.publishers = {"clock": clock_pub, "odom": odom_pub}
+        tf_pub = rospy.Publisher("/tf", TFMessage, queue_size=None)
+        self.publishers = {"clock": clock_pub, "odom": odom_pub, "tf": tf_pub}
         for topic in CMD_VEL_TOPICS:
             self.subscribers[topic] = rospy.Subscriber(
                 "/" + topic, Twist, self.on_cmd, tcp_nodelay=True
@@ -469,12 +484,20 @@ class SimNode:
             self.arrived.clear()
             with self.lock:
                 messages = sim.advance_to(sim.time_ns + STEP_NS)
+            tf_sent = -1
             for odom in messages:
                 seq += 1
-                odom_pub.publish(fill_odometry(
+                msg = fill_odometry(
                     Odometry(), odom.stamp_ns, (odom.x, odom.y, odom.theta), (odom.v, odom.omega),
-                    seq=seq, offset_ns=CLOCK_OFFSET_NS, time_class=rospy.Time))
-            if messages and self.take_odometry(pid, odom_pub) == "ended":
+                    seq=seq, offset_ns=CLOCK_OFFSET_NS, time_class=rospy.Time)
+                if tf_pub.get_num_connections():
+                    # The plugin broadcasts the transform first, then publishes the odometry.
+                    before = tf_pub.impl.seq
+                    tf_pub.publish(TFMessage(transforms=[_transform(TransformStamped(), msg)]))
+                    if tf_pub.impl.seq != before:
+                        tf_sent = msg.header.stamp.to_nsec()
+                odom_pub.publish(msg)
+            if messages and self.take_odometry(pid, odom_pub, tf_sent) == "ended":
                 self.note("the script's code ended")
                 break
             clock(sim.time_ns)
@@ -557,7 +580,10 @@ class SimNode:
             else self.first_command_ns / 1e9,
             "bad_commands": self.bad_commands,
             "published": self.published,
-            "subscribed": self.subscribed,
+            # A tf listener's /tf and /tf_static subscriptions are not the report's business
+            # (in-process they are not listed either).
+            "subscribed": {t: typ for t, typ in self.subscribed.items()
+                           if not (t in ("tf", "tf_static") and typ == "tf2_msgs/TFMessage")},
             "events": self.events,
             "lockstep": dict(self.stats, wall=wall),
             "final": final,
@@ -566,6 +592,32 @@ class SimNode:
         os.replace(self.out / "truth.tmp.npz", self.out / "truth.npz")
         (self.out / "result.tmp.json").write_text(json.dumps(info, indent=1))
         os.replace(self.out / "result.tmp.json", self.out / "result.json")
+
+
+def _transform(out: Any, odom: Any) -> Any:
+    """Fill a geometry_msgs/TransformStamped with an odometry message's frames, stamp, pose.
+
+    Parameters
+    ----------
+    out : geometry_msgs.msg.TransformStamped
+        A fresh message.
+    odom : nav_msgs.msg.Odometry
+        The update's odometry (:func:`turtlesim2d.runtime.channel.fill_odometry`).
+
+    Returns
+    -------
+    geometry_msgs.msg.TransformStamped
+        ``out``: ``base_footprint`` in ``odom`` at the odometry's stamp, with its position
+        and orientation, the very same numbers.
+    """
+    out.header.stamp = odom.header.stamp
+    out.header.frame_id = odom.header.frame_id
+    out.child_frame_id = odom.child_frame_id
+    p, q = odom.pose.pose.position, odom.pose.pose.orientation
+    t, r = out.transform.translation, out.transform.rotation
+    t.x, t.y, t.z = p.x, p.y, p.z
+    r.x, r.y, r.z, r.w = q.x, q.y, q.z, q.w
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:

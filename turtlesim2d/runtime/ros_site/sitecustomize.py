@@ -9,9 +9,10 @@ at its edges, both so that the two grading modes agree on when a run starts and 
   race decided by the machine's load. Gazebo has been running for a while when the
   autograder starts a script, and the in-process stand-in has the clock valid from
   ``init_node`` on; so does this.
-- Each odometry and ``/clock`` message the script's rospy has handed to its callbacks is
-  acknowledged on the pipe named by ``TURTLESIM2D_ACK_FD`` (the message's ``header.seq``, or
-  the clock's nanoseconds), so that the lock-step node publishes the next tick only after
+- Each odometry, ``/tf`` and ``/clock`` message the script's rospy has handed to its
+  callbacks (a tf listener's among them) is acknowledged on the pipe named by
+  ``TURTLESIM2D_ACK_FD`` (the odometry's ``header.seq``, the simulator's transform's stamp or
+  the clock, in nanoseconds), so that the lock-step node publishes the next tick only after
   the script has taken the last one, however loaded the machine is.
 - The moment the script's own code has ended (its main module returned, raised or called
   ``sys.exit``, and its non-daemon threads finished) is marked by one byte on the pipe named
@@ -62,7 +63,11 @@ def _acknowledge(rospy):
                     os.write(fd, struct.pack("<cq", b"o", msgs[-1].header.seq))
                 elif msgs and self.resolved_name == "/clock":
                     os.write(fd, struct.pack("<cq", b"c", msgs[-1].clock.to_nsec()))
-            except (OSError, AttributeError):
+                elif (msgs and self.resolved_name == "/tf"
+                      and getattr(connection, "callerid_pub", None) == "/gazebo"):
+                    stamp = msgs[-1].transforms[-1].header.stamp.to_nsec()
+                    os.write(fd, struct.pack("<cq", b"t", stamp))
+            except (OSError, AttributeError, IndexError):
                 pass
 
     impl.receive_callback = receive_callback

@@ -5,10 +5,14 @@ nanoseconds); it moves only when the script waits for it (``Rate.sleep``, ``rosp
 ``spin``, ``wait_for_message``, ``time.sleep``), or, for a loop that never waits, by
 :data:`NUDGE_NS` on each rospy call after :data:`BUSY_CALLS` calls in a row without a wait.
 Subscriber callbacks run in the waiting thread, one odometry message at a time at its
-stamp, as rospy's spinner thread would run them while the main thread sleeps. With several
-script threads the clock moves only when every thread waits; a thread that neither waits
-nor calls rospy for :data:`STALL_WALL` seconds of wall time is stepped over (counted in
-``stall_steps``: the only source of non-determinism).
+stamp, as rospy's spinner thread would run them while the main thread sleeps. Each update
+also carries the ``odom`` -> ``base_footprint`` transform, as Gazebo's diff-drive plugin
+broadcasts it on ``/tf``: it reaches the buffers of the script's tf listeners and its
+``/tf`` subscribers just before the odometry (the plugin's order), and costs nothing to a
+script that has neither. With several script threads the clock moves only when every
+thread waits; a thread that neither waits nor calls rospy for :data:`STALL_WALL` seconds of
+wall time is stepped over (counted in ``stall_steps``: the only source of
+non-determinism).
 
 The robot is not here: the world holds the script's end of the grading channel
 (:mod:`_turtlesim2d_link`), and each step of the clock is a request to the grader's
@@ -28,6 +32,9 @@ CMD_VEL_TOPICS = channel.CMD_VEL_TOPICS
 RESET_TOPICS = channel.RESET_TOPICS
 ODOM_TOPICS = channel.ODOM_TOPICS
 normalize = channel.normalize_topic
+#: The topic of the simulator's transforms (tf2_msgs/TFMessage), and tf's static one.
+TF_TOPIC = "tf"
+TF_TOPICS = ("tf", "tf_static")
 
 NS = 1_000_000_000
 INF = math.inf
@@ -105,6 +112,10 @@ class World:
         self.events = []
         self._odom_class = None
         self._time_class = None
+        # the odom -> base_footprint transform: tf listeners' buffers and /tf subscribers
+        self.tf_buffers = []  # weak references to tf2_ros Buffers a listener fills
+        self.tf_subscribers = 0  # rospy Subscribers to /tf as tf2_msgs/TFMessage
+        self._tf_classes = None
 
     # -- set-up by the runner -------------------------------------------------------
     def connect(self, link):
@@ -292,11 +303,19 @@ class World:
 
     # -- topics -----------------------------------------------------------------------
     def subscribe(self, topic, data_class, callback, callback_args):
-        """Register a subscriber; only ``odom`` (nav_msgs/Odometry) carries messages."""
+        """Register a subscriber: ``odom`` carries nav_msgs/Odometry, ``/tf`` the transforms.
+
+        A tf2_msgs/TFMessage subscription to ``/tf`` or ``/tf_static`` is not listed among
+        the script's topics (the report would call it a topic nothing publishes on).
+        """
         sub = _Sub(normalize(topic), data_class, callback, callback_args)
         with self.lock:
             self.subs.append(sub)
-            self.subscribed.setdefault(sub.topic, data_class._type)
+            if data_class._type == "tf2_msgs/TFMessage" and sub.topic in TF_TOPICS:
+                if sub.topic == TF_TOPIC:
+                    self.tf_subscribers += 1
+            else:
+                self.subscribed.setdefault(sub.topic, data_class._type)
         return sub
 
     def unsubscribe(self, sub):
@@ -305,13 +324,26 @@ class World:
             sub.alive = False
             if sub in self.subs:
                 self.subs.remove(sub)
+                if sub.topic == TF_TOPIC and sub.data_class._type == "tf2_msgs/TFMessage":
+                    self.tf_subscribers -= 1
+
+    def add_tf_buffer(self, ref):
+        """Feed the tf2_ros Buffer behind weak reference ``ref`` from the next update on."""
+        with self.lock:
+            if all(r() is not ref() for r in self.tf_buffers):
+                self.tf_buffers.append(ref)
+
+    def remove_tf_buffer(self, ref):
+        """Stop feeding the buffer behind ``ref`` (its listener unregistered)."""
+        with self.lock:
+            self.tf_buffers = [r for r in self.tf_buffers if r() is not None and r() is not ref()]
 
     def connections(self, topic, publisher):
         """Return the number of connections the simulator has on ``topic`` (0 or 1)."""
         t = normalize(topic)
         if publisher:
             return int(t in CMD_VEL_TOPICS or t in RESET_TOPICS)
-        return int(t in ODOM_TOPICS)
+        return int(t in ODOM_TOPICS or t == TF_TOPIC)
 
     def publish(self, topic, data_class, msg, *, connected=True, latch=False):
         """Take a message the script published: ``cmd_vel`` and ``reset`` reach the robot.
@@ -385,13 +417,62 @@ class World:
         )
 
     def _deliver(self, record):
+        if self.tf_buffers or self.tf_subscribers:
+            self._deliver_tf(record)
         targets = [
             s for s in self.subs
             if s.alive and s.topic in ODOM_TOPICS and s.data_class._type == "nav_msgs/Odometry"
         ]
         if not targets:
             return
-        msg = self._make_odometry(record)
+        self._dispatch(self._make_odometry(record), targets)
+
+    def _deliver_tf(self, record):
+        """Broadcast an update's ``odom`` -> ``base_footprint`` transform, as the plugin does.
+
+        The pose is the odometry message's (the same numbers: x, y, 0 and the yaw as a
+        quaternion computed as :func:`channel.fill_odometry` does), stamped with the update.
+        """
+        stamp_ns, x, y, theta = record[0], record[1], record[2], record[3]
+        stamp = stamp_ns + self.offset_ns
+        half = 0.5 * theta
+        translation = (x, y, 0.0)
+        rotation = (0.0, 0.0, math.sin(half), math.cos(half))
+        if self.tf_buffers:
+            dead = False
+            for ref in self.tf_buffers:
+                buffer = ref()
+                if buffer is None:
+                    dead = True
+                else:
+                    buffer._feed(stamp, "odom", "base_footprint", translation, rotation)
+            if dead:
+                self.tf_buffers = [r for r in self.tf_buffers if r() is not None]
+        if not self.tf_subscribers:
+            return
+        targets = [
+            s for s in self.subs
+            if s.alive and s.topic == TF_TOPIC and s.data_class._type == "tf2_msgs/TFMessage"
+        ]
+        if not targets:
+            return
+        if self._tf_classes is None:
+            from geometry_msgs.msg import TransformStamped
+            from rospy.rostime import Time
+
+            self._tf_classes = TransformStamped, Time
+        transform_class, time_class = self._tf_classes
+        t = transform_class()
+        t.header.stamp = time_class(stamp // NS, stamp % NS)
+        t.header.frame_id = "odom"
+        t.child_frame_id = "base_footprint"
+        tr, ro = t.transform.translation, t.transform.rotation
+        tr.x, tr.y, tr.z = translation
+        ro.x, ro.y, ro.z, ro.w = rotation
+        self._dispatch(targets[0].data_class(transforms=[t]), targets)
+
+    def _dispatch(self, msg, targets):
+        """Run the callbacks of ``targets`` on ``msg`` (queued if callbacks are running)."""
         me = threading.get_ident()
         if self.delivering is not None:
             self.pending.append((msg, targets))

@@ -143,9 +143,10 @@ def get_master(env=os.environ):
 
 
 def get_published_topics(namespace="/"):
-    """Return the topics with a publisher: odom (the simulator) and the script's own."""
+    """Return the topics with a publisher: odom, /clock, /tf (the simulator), the script's."""
     world = _sim.world
-    topics = [["/odom", "nav_msgs/Odometry"], ["/clock", "rosgraph_msgs/Clock"]]
+    topics = [["/odom", "nav_msgs/Odometry"], ["/clock", "rosgraph_msgs/Clock"],
+              ["/tf", "tf2_msgs/TFMessage"]]
     topics += [["/" + t, typ] for t, (typ, _) in world.published.items()]
     return [t for t in topics if t[0].startswith(namespace)]
 

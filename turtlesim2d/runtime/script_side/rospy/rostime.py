@@ -12,6 +12,9 @@ class Duration(genpy.Duration):
 
     __slots__ = []
 
+    def __repr__(self):
+        return f"rospy.Duration[{self.to_nsec()}]"
+
     @classmethod
     def from_seconds(cls, float_seconds):
         """Build from seconds (deprecated alias of ``from_sec``)."""
@@ -22,6 +25,9 @@ class Time(genpy.Time):
     """A point in ROS time (``rospy.Time``)."""
 
     __slots__ = []
+
+    def __repr__(self):
+        return f"rospy.Time[{self.to_nsec()}]"
 
     @staticmethod
     def now():
