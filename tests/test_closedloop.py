@@ -22,7 +22,7 @@ NS = 1_000_000_000
 
 #: The fixtures that are correct solutions (they must never be flagged).
 CLOSED = ["correct_pd", "nonzero_last", "robust_fast_late_brake", "robust_slow_margin",
-          "turtlebot2_topics", "crash_halfway", "never_stops"]
+          "turtlebot2_topics", "crash_halfway", "never_stops", "tf_listener", "params_pd"]
 
 
 def test_an_odometry_bias_moves_the_odometry_not_the_robot():
