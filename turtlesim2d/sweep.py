@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,7 +39,15 @@ from turtlesim2d.mission import DEFAULT_GAINS
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-__all__ = ["DATA_SUFFIXES", "FIGURE_SUFFIXES", "SweepResult", "grid_axis", "sweep"]
+__all__ = [
+    "DATA_SUFFIXES",
+    "FIGURE_SUFFIXES",
+    "ScriptRuns",
+    "SweepResult",
+    "grid_axis",
+    "sweep",
+    "sweep_script",
+]
 
 #: File endings :meth:`SweepResult.save` writes as data, and as a figure.
 DATA_SUFFIXES = (".csv", ".json", ".npz")
@@ -95,8 +104,9 @@ class SweepResult:
     ----------
     kp, kd : numpy.ndarray
         The grid axes (1/s).
-    batch : BatchResult
-        Every mission's outcome, in row-major order of the maps.
+    batch : BatchResult or ScriptRuns
+        Every mission's outcome, in row-major order of the maps: the kit's missions
+        (:func:`sweep`) or runs of a student's script (:func:`sweep_script`).
     wall_time : float
         Wall time of the sweep (s).
     """
@@ -192,9 +202,7 @@ class SweepResult:
             "kd": self.kd.tolist(),
             "rows": "kd",
             "columns": "kp",
-            "profile": b.profile.name,
-            "kv": float(b.kv[0]),
-            "max_speed": float(b.max_speed[0]),
+            **self._settings(),
             "tolerance": b.tolerance,
             "maps": {
                 "mission_time": grid(self.mission_time),
@@ -207,6 +215,22 @@ class SweepResult:
             },
             "summary": self.summary(),
         }
+
+    def _settings(self) -> dict[str, Any]:
+        """Return what was flown: the profile, and the kit's Kv and speed cap or the script."""
+        b = self.batch
+        if isinstance(b, ScriptRuns):
+            return b.settings()
+        return {"profile": b.profile.name, "kv": float(b.kv[0]),
+                "max_speed": float(b.max_speed[0])}
+
+    def subject(self) -> str:
+        """Return what was flown, in words (the figure's title starts with it)."""
+        b = self.batch
+        if isinstance(b, ScriptRuns):
+            return b.subject()
+        return (f"{len(b)} square missions, profile '{b.profile.name}', Kv={b.kv[0]:g}, "
+                f"max speed {b.max_speed[0]:g} m/s")
 
     def save(self, path: str | Path) -> Path:
         """Write the sweep to a file chosen by its ending.
@@ -287,7 +311,8 @@ class SweepResult:
         Parameters
         ----------
         mark : sequence of (Kp, Kd), optional
-            Gain sets to mark (default: the kit's default gains, if inside the grid).
+            Gain sets to mark (default: the kit's default gains, or a script's own defaults,
+            if inside the grid).
 
         Returns
         -------
@@ -319,7 +344,8 @@ class SweepResult:
         ]
         corners = jury_region(SAMPLE_TIME)
         if mark is None:
-            mark = [(DEFAULT_GAINS.kp, DEFAULT_GAINS.kd)]
+            own = b.defaults if isinstance(b, ScriptRuns) else None
+            mark = [own or (DEFAULT_GAINS.kp, DEFAULT_GAINS.kd)]
         for ax, (title, data, style) in zip(axes, panels, strict=True):
             mesh = ax.pcolormesh(self.kp, self.kd, data, shading="nearest", **style)
             cbar = fig.colorbar(mesh, ax=ax, shrink=0.9)
@@ -353,8 +379,7 @@ class SweepResult:
         axes[0].legend(loc="upper right", fontsize="small")
         s = self.summary()
         fig.suptitle(
-            f"{s['missions']} square missions, profile '{b.profile.name}', Kv={b.kv[0]:g}, "
-            f"max speed {b.max_speed[0]:g} m/s: {s['passed']} pass, "
+            f"{self.subject()}: {s['passed']} pass, "
             f"{s['timed_out']} time out ({limit or 240:g} s)"
         )
         return fig
@@ -434,3 +459,263 @@ def _axis(name: str, spec: Sequence[float] | np.ndarray) -> np.ndarray:
     if values.size == 0 or not np.all(np.isfinite(values)):
         raise InputError(f"{name} must hold at least one finite number")
     return values
+
+
+# ---------------------------------------------------------------------------------------------
+# A student's own script over a grid
+# ---------------------------------------------------------------------------------------------
+
+#: A script sweep's default grid: 5 x 5 around the seed's usual gains (a few seconds a row).
+SCRIPT_KP = (1.0, 9.0, 5)
+SCRIPT_KD = (0.0, 2.0, 5)
+
+
+@dataclass(frozen=True, eq=False)
+class ScriptRuns:
+    """Runs of a student's script over a gain grid: the fields a sweep's maps read.
+
+    It stands where :class:`~turtlesim2d.batch.BatchResult` stands for the kit's missions, with
+    each run's whole :class:`~turtlesim2d.runtime.ScriptResult` kept.
+
+    Attributes
+    ----------
+    script : Path
+        The script.
+    parameters : GainParameters
+        Where it reads ``~kp`` and ``~kd`` (:func:`turtlesim2d.source.gain_parameters`).
+    kp, kd : numpy.ndarray
+        The gains of each run, shape (N,).
+    results : tuple of ScriptResult
+        Each run, graded as ``turtlesim2d grade`` grades it.
+    profile : Profile
+        The robot profile.
+    stats : dict
+        Wall time and workers.
+    tolerance : float
+        The grader's tolerance (m).
+    """
+
+    script: Path
+    parameters: Any
+    kp: np.ndarray
+    kd: np.ndarray
+    results: tuple[Any, ...]
+    profile: Any
+    stats: dict[str, Any]
+    tolerance: float = 0.1
+
+    def __len__(self) -> int:
+        return len(self.results)
+
+    def _each(self, get: Any, dtype: Any = float) -> np.ndarray:
+        return np.array([get(r) for r in self.results], dtype=dtype)
+
+    @property
+    def mission_time(self) -> np.ndarray:
+        """Simulated time of each run (s)."""
+        return self._each(lambda r: r.mission_time)
+
+    @property
+    def timed_out(self) -> np.ndarray:
+        """True where the script was still running at the time limit."""
+        return self._each(lambda r: r.timed_out, bool)
+
+    @property
+    def exited(self) -> np.ndarray:
+        """True where it ended by itself with status 0 in time."""
+        return self._each(lambda r: r.exited, bool)
+
+    @property
+    def vertex_reached(self) -> np.ndarray:
+        """Shape (N, M): the grader's verdict per vertex."""
+        return self._each(lambda r: [v.reached for v in r.grade.vertices], bool)
+
+    @property
+    def vertex_distance(self) -> np.ndarray:
+        """Shape (N, M): the grader's closest approach per vertex (m; inf: never searched)."""
+        return self._each(lambda r: [v.min_distance for v in r.grade.vertices])
+
+    @property
+    def vertices_reached(self) -> np.ndarray:
+        """Vertices the grader counted, per run."""
+        return self._each(lambda r: r.grade.vertices_reached, int)
+
+    @property
+    def score(self) -> np.ndarray:
+        """Autograded points per run (vertices, and on time with a clean exit)."""
+        return self._each(lambda r: r.grade.score)
+
+    @property
+    def max_score(self) -> float:
+        """Points available (60 for the square)."""
+        return float(self.results[0].grade.max_score)
+
+    @property
+    def worst_error(self) -> np.ndarray:
+        """The largest of the closest approaches over the vertices, per run (m)."""
+        return self.vertex_distance.max(axis=1)
+
+    @property
+    def passed(self) -> np.ndarray:
+        """True where the run earned every autograded point."""
+        return self.score >= self.max_score
+
+    @property
+    def defaults(self) -> tuple[float, float] | None:
+        """The script's own default (Kp, Kd), when its source spells them as numbers."""
+        return self.parameters.defaults
+
+    def settings(self) -> dict[str, Any]:
+        """Return what was run: the script, its parameters and the profile (JSON-ready)."""
+        p = self.parameters
+        return {"profile": self.profile.name, "script": str(self.script),
+                "parameters": {"kp": p.kp.name, "kd": p.kd.name}}
+
+    def subject(self) -> str:
+        """Return what was run, in words."""
+        p = self.parameters
+        return (f"{len(self)} runs of {self.script.name} (its own controller, "
+                f"_{p.kp.name[1:]}:=Kp _{p.kd.name[1:]}:=Kd), profile '{self.profile.name}'")
+
+
+def _probes(n_kp: int, n_kd: int) -> list[int]:
+    """Grid cells run first: a corner, its Kp neighbour and its Kd neighbour."""
+    cells = [0]
+    if n_kp > 1:
+        cells.append(1)
+    if n_kd > 1:
+        cells.append(n_kp)
+    return cells
+
+
+def _check_gains_matter(name: str, params: Any, results: list[Any], kp: np.ndarray,
+                        kd: np.ndarray) -> None:
+    """Refuse a script whose commands do not change with the gains it reads (one line)."""
+    first = results[0]
+    if not any(len(r.command_log) for r in results if r is not None):
+        why = first.problem or "it sent no cmd_vel"
+        raise InputError(f"{name} drove nowhere at Kp={kp[0]:g}, Kd={kd[0]:g} ({why}): "
+                         f"grade it first (turtlesim2d grade {name})")
+    n_kp = kp.size
+    pairs = [("Kp", params.kp, 1, kp[0], kp[1] if n_kp > 1 else None),
+             ("Kd", params.kd, n_kp, kd[0], kd[1] if kd.size > 1 else None)]
+    for gain, param, cell, a, b in pairs:
+        if b is None:
+            continue
+        if np.array_equal(first.command_log, results[cell].command_log):
+            raise InputError(
+                f"{name} reads {param.name} (line {param.line}) but its commands did not "
+                f"change when {gain} went from {a:g} to {b:g}: its controller does not use the "
+                f"value it reads (give the value to the controller, e.g. "
+                f"Controller(P=Kp, D=Kd))")
+
+
+def sweep_script(
+    path: str | Path,
+    kp: Sequence[float] | np.ndarray = SCRIPT_KP,
+    kd: Sequence[float] | np.ndarray = SCRIPT_KD,
+    *,
+    profile: str = "gazebo",
+    workers: int | None = None,
+    progress: bool | None = None,
+    check: bool = True,
+    **grade_options: Any,
+) -> SweepResult:
+    """Run a student's own script for every (Kp, Kd) of a grid and map the outcome.
+
+    The script must read its heading gains as private parameters
+    (``rospy.get_param("~kp", ...)``, ``("~kd", ...)``): each run is
+    :func:`turtlesim2d.runtime.grade_script` with ``args=["_kp:=Kp", "_kd:=Kd"]``, in its own
+    box, ``workers`` at a time (each on its own CPU). Whether it reads them is decided from its
+    source (:func:`turtlesim2d.source.gain_parameters`: at once, naming the line); whether
+    they reach its controller by running it: a corner of the grid and its two neighbours run
+    first, and the sweep stops there unless the commands change with each gain.
+
+    Parameters
+    ----------
+    path : str or Path
+        The student's ``closed_loop.py``.
+    kp, kd : (start, stop, n) or array_like
+        The grid axes (default 1..9 and 0..2, five values each).
+    profile : str, optional
+        ``"gazebo"`` (default) or ``"burger"``.
+    workers : int, optional
+        Runs at once (default: one per core).
+    progress : bool, optional
+        Show a tqdm bar on stderr (default: for 10 runs or more).
+    check : bool, optional
+        Refuse a script whose commands do not change with a gain (default True).
+    **grade_options
+        Passed to :func:`turtlesim2d.runtime.grade_script` (``time_limit``, ``limits``,
+        profile options); not ``args``, ``ros``, ``faults`` or ``outdir``.
+
+    Returns
+    -------
+    SweepResult
+        The maps (``batch`` is a :class:`ScriptRuns`), drawn as the kit's sweep draws them.
+
+    Raises
+    ------
+    InputError
+        If the script does not read ``~kp`` and ``~kd``, its commands do not change with
+        them, or an option is bad (one line each, naming what to do).
+    """
+    import time
+    from concurrent.futures import ThreadPoolExecutor
+
+    from turtlesim2d.model import get_profile
+    from turtlesim2d.runtime import grade_script
+    from turtlesim2d.source import gain_parameters
+
+    script = Path(path)
+    if not script.is_file() or script.suffix != ".py":
+        raise InputError(f"{script}: no such script; give the path of a closed_loop.py")
+    for bad in sorted({"args", "ros", "faults", "outdir"} & set(grade_options)):
+        raise InputError(f"sweep_script sets {bad!r} itself (in-process, _kp:=Kp _kd:=Kd)")
+    params = gain_parameters(script)
+    problem = params.problem()
+    if problem:
+        raise InputError(problem)
+    kp_axis, kd_axis = _axis("kp", kp), _axis("kd", kd)
+    KP, KD = (a.ravel() for a in np.meshgrid(kp_axis, kd_axis))
+    n = KP.size
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise InputError(f"workers must be a whole number >= 1, not {workers!r}")
+    workers = workers or os.cpu_count() or 1
+    prof = get_profile(profile)
+
+    def run(i: int) -> Any:
+        return grade_script(script, profile=profile, args=params.args(KP[i], KD[i]),
+                            **grade_options)
+
+    start = time.perf_counter()
+    results: list[Any] = [None] * n
+    with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="turtlesim2d-sweep") as pool:
+        probes = _probes(kp_axis.size, kd_axis.size)
+        for i, r in zip(probes, pool.map(run, probes), strict=True):
+            results[i] = r
+        if check:
+            _check_gains_matter(script.name, params, results, kp_axis, kd_axis)
+        rest = [i for i in range(n) if results[i] is None]
+        bar = _bar(len(rest), n, progress)
+        for i, r in zip(rest, pool.map(run, rest), strict=True):
+            results[i] = r
+            if bar is not None:
+                bar.update(1)
+        if bar is not None:
+            bar.close()
+    wall = time.perf_counter() - start
+    runs = ScriptRuns(script=script.resolve(), parameters=params, kp=KP, kd=KD,
+                      results=tuple(results), profile=prof,
+                      stats={"wall_time_s": wall, "workers": min(workers, n)},
+                      tolerance=results[0].grade.tolerance)
+    return SweepResult(kp=kp_axis, kd=kd_axis, batch=runs, wall_time=wall)
+
+
+def _bar(rest: int, total: int, progress: bool | None) -> Any:
+    """Return a tqdm bar on stderr for the runs after the probes, or None."""
+    if not (progress if progress is not None else total >= 10) or rest == 0:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=total - rest, unit="run", desc="sweep --script")
