@@ -750,8 +750,11 @@ def plot_stability_region(
     ax.fill(corners[:, 0], corners[:, 1], fill=False, ec="k", lw=1.5, label="Jury boundary")
     for kp_m, kd_m in mark:
         ax.plot(kp_m, kd_m, "o", mfc="w", mec="k")
-        ax.annotate(f"({kp_m:g}, {kd_m:g})", (kp_m, kd_m), xytext=(4, 4),
-                    textcoords="offset points", fontsize="small")
+    if mark:
+        from turtlesim2d.plotting import label_points
+
+        label_points(ax, [(float(a), float(b)) for a, b in mark],
+                     [f"({a:g}, {b:g})" for a, b in mark])
     ax.set_xlim(*kp_range)
     ax.set_ylim(*kd_range)
     ax.set_xlabel("Kp (1/s)")
@@ -790,12 +793,13 @@ def plot_step_responses(
     Returns
     -------
     (Axes, Axes)
-        The heading and the command axes.
+        The heading and the command axes; the legend is below the command axes, outside
+        the curves.
     """
     import matplotlib.pyplot as plt
 
     if axes is None:
-        _, axes = plt.subplots(2, 1, sharex=True, figsize=(6.5, 5.0))
+        _, axes = plt.subplots(2, 1, sharex=True, figsize=(6.5, 5.0), layout="constrained")
     ax_h, ax_w = axes
     for kp, kd in gains:
         if omega_max is None:
@@ -810,7 +814,10 @@ def plot_step_responses(
     ax_h.set_ylabel("heading (deg)")
     ax_w.set_ylabel("ω command (rad/s)")
     ax_w.set_xlabel("t (s)")
-    ax_h.legend(fontsize="small")
+    # Below the command axes, clear of every curve (a layout engine or tight_layout makes room).
+    ax_w.legend(*ax_h.get_legend_handles_labels(), loc="upper center",
+                bbox_to_anchor=(0.5, -0.3), ncols=min(len(gains), 3), fontsize="small",
+                frameon=False)
     ax_h.grid(True)
     ax_w.grid(True)
     return ax_h, ax_w

@@ -56,6 +56,8 @@ __all__ = [
     "figure_commands",
     "figure_gain_comparison",
     "figure_heading_error",
+    "figure_heading_errors",
+    "figure_paths",
     "figure_stability_region",
     "figure_trajectory",
     "figures_dir",
@@ -499,25 +501,58 @@ def figure_gain_comparison(results: Sequence[MissionResult]) -> Figure:
     matplotlib.figure.Figure
         The whole square on the left, a zoom on the second vertex [4, 4] on the right.
     """
+    if not results:
+        raise InputError("no missions to compare: give at least one MissionResult")
+    entries = [(f"{_label(r)}: {r.mission_time:.0f} s, {r.grade().score:g} pts", r.trajectory)
+               for r in results]
+    return figure_paths(entries, title=f"Gain sets, {results[0].profile.name} profile",
+                        waypoints=results[0].waypoints)
+
+
+def figure_paths(
+    entries: Sequence[tuple[str, Any]],
+    *,
+    title: str = "Gain sets",
+    waypoints: Sequence[tuple[float, float]] = SQUARE,
+    figsize: tuple[float, float] = (11.0, 5.5),
+) -> Figure:
+    """Return several paths on the square, with a zoom on the vertex [4, 4].
+
+    Parameters
+    ----------
+    entries : sequence of (str, Trajectory)
+        A legend label and a path for each run.
+    title : str
+        Title of the left panel.
+    waypoints : sequence of (float, float)
+        The waypoints drawn with their 0.1 m circles.
+    figsize : (float, float)
+        Figure size (inches); the report's is the page's text width.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The whole square on the left (the seed's -1..5 m view: a run that wanders off leaves
+        the frame, and its label says so), the zoom on the right.
+    """
     from matplotlib.patches import Circle
 
     from turtlesim2d.trajectory import plot_trajectory
 
-    if not results:
-        raise InputError("no missions to compare: give at least one MissionResult")
-    fig = _figure(figsize=(11.0, 5.5))
+    if not entries:
+        raise InputError("no paths to compare: give at least one (label, trajectory)")
+    fig = _figure(figsize=figsize)
     ax, zoom = fig.subplots(1, 2)
-    for k, r in enumerate(results):
-        score = r.grade().score
-        label = f"{_label(r)}: {r.mission_time:.0f} s, {score:g} pts"
-        plot_trajectory(r.trajectory, waypoints=r.waypoints, ax=ax, label=label,
+    for k, (label, traj) in enumerate(entries):
+        if _leaves_view(traj):
+            label += " (leaves the view)"
+        plot_trajectory(traj, waypoints=waypoints, ax=ax, label=label,
                         show_waypoints=(k == 0), linewidth=1.5)
-        zoom.plot(r.trajectory.x, r.trajectory.y, lw=1.5)
-    # The seed's -1 .. 5 m view even when a bad gain set wanders off (it leaves the frame).
+        zoom.plot(traj.x, traj.y, lw=1.5)
     ax.set_xlim(-1.0, 5.0)
     ax.set_ylim(-1.0, 5.0)
     ax.legend(fontsize="small", loc="center")
-    ax.set_title(f"Gain sets, {results[0].profile.name} profile", fontsize="medium")
+    ax.set_title(title, fontsize="medium")
     cx, cy = SQUARE[1]
     zoom.add_patch(Circle((cx, cy), TOLERANCE, fill=False, ls="--", color="k", lw=1))
     zoom.plot([cx], [cy], "kx")
@@ -529,6 +564,11 @@ def figure_gain_comparison(results: Sequence[MissionResult]) -> Figure:
     zoom.set_ylabel("y (m)")
     zoom.set_title("Zoom on vertex 2 [4, 4] (circle: 0.1 m)", fontsize="medium")
     return fig
+
+
+def _leaves_view(traj: Any, lo: float = -1.0, hi: float = 5.0) -> bool:
+    x, y = np.asarray(traj.x), np.asarray(traj.y)
+    return bool(x.size) and bool((x.min() < lo) | (x.max() > hi) | (y.min() < lo) | (y.max() > hi))
 
 
 def figure_heading_error(results: Sequence[MissionResult]) -> Figure:
@@ -546,23 +586,53 @@ def figure_heading_error(results: Sequence[MissionResult]) -> Figure:
     """
     if not results:
         raise InputError("no missions to plot: give at least one MissionResult")
-    fig = _figure(figsize=(8.0, 5.5))
-    ax, zoom = fig.subplots(2, 1)
+    entries = []
     for r in results:
         c = r.commands
-        ax.plot(c.t, np.degrees(c.heading_error), lw=1, label=_label(r))
         turn = np.flatnonzero(c.waypoint == 1)
-        if turn.size:
-            t0 = c.t[turn[0]]
-            sel = (c.t >= t0) & (c.t <= t0 + 6.0)
-            zoom.step(c.t[sel] - t0, np.degrees(c.heading_error[sel]), where="post", lw=1.2)
-    finished = [r.mission_time for r in results if not r.timed_out]
-    if finished and len(finished) < len(results):  # do not let a timed-out run set the scale
+        entries.append((_label(r), c.t, c.heading_error,
+                        float(c.t[turn[0]]) if turn.size else None,
+                        None if r.timed_out else r.mission_time))
+    return figure_heading_errors(entries)
+
+
+def figure_heading_errors(entries: Sequence[tuple[str, Any, Any, Any, Any]],
+                          figsize: tuple[float, float] = (8.0, 5.5)) -> Figure:
+    """Return heading errors over time, one line per run, with a zoom on the first turn.
+
+    Parameters
+    ----------
+    entries : sequence of (str, array, array, float or None, float or None)
+        Per run: the label, the times (s), the heading error (rad), when the turn at vertex 1
+        began (s; None if it never did) and the mission time if it finished (None if it
+        timed out).
+    figsize : (float, float)
+        Figure size (inches).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Top: the whole mission; bottom: the first 6 s of the turn at vertex 1.
+    """
+    if not entries:
+        raise InputError("no runs to plot: give at least one entry")
+    fig = _figure(figsize=figsize)
+    ax, zoom = fig.subplots(2, 1)
+    for label, t, err, t0, _ in entries:
+        t, deg = np.asarray(t), np.degrees(np.asarray(err))
+        ax.plot(t, deg, lw=1, label=label)
+        if t0 is not None:
+            sel = (t >= t0) & (t <= t0 + 6.0)
+            zoom.step(t[sel] - t0, deg[sel], where="post", lw=1.2)
+    finished = [e[4] for e in entries if e[4] is not None]
+    if finished and len(finished) < len(entries):  # do not let a timed-out run set the scale
         ax.set_xlim(0.0, max(finished) * 1.05)
     ax.set_ylabel("heading error (deg)")
     ax.set_xlabel("t (s)")
     ax.grid(True)
-    ax.legend(fontsize="small", ncols=2)
+    # Below both panels, outside every curve (constrained layout makes room for it).
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", fontsize="small",
+               ncols=min(len(entries), 4), frameon=False)
     ax.set_title(r"Heading error $e = \mathrm{wrap}(\varphi_d - \varphi)$ at each 10 Hz tick",
                  fontsize="medium")
     zoom.axhline(0.0, color="0.5", lw=0.8)
@@ -772,8 +842,11 @@ def build_figures(
 # PDF: Markdown -> Typst -> PDF
 # ---------------------------------------------------------------------------------------------
 
-#: Typst preamble put after pandoc's template: wide images shrink to the text width, narrow
-#: ones keep their size; code and output blocks get a light background.
+#: Typst preamble put after pandoc's template: A4 with 2 cm side margins (code lines of about
+#: 90 characters fit), wide images shrink to the text width, narrow ones keep their size;
+#: code and output blocks get a light background and a smaller font; table cells are never
+#: hyphenated ("over-shoot"); a figure (an image or a table with its caption) never breaks
+#: across pages, and its caption is the report's own "**Figure N.** ..." text.
 _TYPST_PREAMBLE = r"""
 #let fitimage(path) = layout(size => {
   let img = image(path)
@@ -781,10 +854,50 @@ _TYPST_PREAMBLE = r"""
   if width > size.width { image(path, width: 100%) } else { img }
 })
 #show raw.where(block: true): it => block(fill: luma(245), inset: 6pt, radius: 2pt, width: 100%, it)
+#show raw.where(block: true): set text(size: 0.8em)
+#show table: set text(size: 0.9em, hyphenate: false)
+#show table: set par(justify: false)
+#show figure: set block(breakable: false)
+#show figure.caption: it => align(left, it.body)
 """
 
 _IMAGE_LINK = re.compile(r"(!\[[^\]]*\]\()([^)\s]+)((?:\s+\"[^\"]*\")?\))")
 _TYPST_BOX_IMAGE = re.compile(r'#box\(image\("([^"]+)"\)\)')
+_TYPST_FIGURE_IMAGE = re.compile(r'#figure\(image\("([^"]+)"\)')
+
+#: A caption paragraph as the report writes it: "**Table 2.** ..." or "**Figure 1.** ...".
+_CAPTION = re.compile(r"^\*\*(Table|Figure) \d+\.\*\*")
+_IMAGE_ALONE = re.compile(r"^!\[[^\]]*\]\(([^)\s]+)\)$")
+
+
+def _attach_captions(markdown: str) -> str:
+    """Make each "**Table N.**" / "**Figure N.**" paragraph the caption of what precedes it.
+
+    In the notebook a caption is its own paragraph right after its table or image; pandoc
+    makes such a pair a Typst ``figure`` (a table caption as ``Table: ...``, an image's as
+    its alt text), which never breaks across pages, so a caption stays with its table. Other
+    images lose their alt text ("png"), so that they do not become captioned figures.
+    """
+    blocks = re.split(r"\n[ \t]*\n", markdown)
+    out: list[str] = []
+    for block in blocks:
+        text = block.strip()
+        prev = next((i for i in range(len(out) - 1, -1, -1) if out[i].strip()), None)
+        last = out[prev].strip() if prev is not None else ""
+        if _CAPTION.match(text) and last.startswith("|") and "\n" in last:
+            out.append("Table: " + " ".join(text.split("\n")))
+            continue
+        if _CAPTION.match(text) and _IMAGE_ALONE.match(last):
+            caption = " ".join(text.split("\n")).replace("]", "\\]").replace("[", "\\[")
+            out[prev] = f"![{caption}]({_IMAGE_ALONE.match(last).group(1)})"
+            continue
+        out.append(block)
+
+    def plain(block: str) -> str:
+        m = _IMAGE_ALONE.match(block.strip())
+        return f"![]({m.group(1)})" if m and not block.lstrip().startswith("![**") else block
+
+    return "\n\n".join(plain(b) for b in out)
 
 
 def _local_images(markdown: str, search: Sequence[Path], dest: Path) -> str:
@@ -855,19 +968,23 @@ def markdown_to_pdf(
             target.parent.mkdir(parents=True, exist_ok=True)
             target.write_bytes(data)
         markdown = _local_images(markdown, [tmpdir, *map(Path, search_path)], tmpdir)
+        markdown = _attach_captions(markdown)
         # --columns: wide pipe tables keep their natural column widths instead of wrapping
         # every header by the dash counts of the separator line.
+        meta = tmpdir / "metadata.yaml"  # pandoc's Typst template takes the margin as a map
+        meta.write_text("margin:\n  x: 2cm\n  y: 2.2cm\n", encoding="utf-8")
         args = ["--standalone", "--columns=10000", "-V", f"papersize={papersize}",
-                "-V", f"fontsize={fontsize}"]
+                "-V", f"fontsize={fontsize}", f"--metadata-file={meta}"]
         if title:
             args += ["-M", f"title={title}"]
         try:
             typ = pypandoc.convert_text(
-                markdown, "typst", format="markdown-implicit_figures", extra_args=args
+                markdown, "typst", format="markdown+implicit_figures", extra_args=args
             )
         except RuntimeError as exc:
             raise InputError(f"pandoc could not convert the Markdown to Typst: {exc}") from exc
         typ = _TYPST_BOX_IMAGE.sub(r'#align(center, fitimage("\1"))', typ)
+        typ = _TYPST_FIGURE_IMAGE.sub(r'#figure(fitimage("\1")', typ)
         # The preamble goes after the template's own definitions (before the first heading
         # or paragraph of the body): put it right after the "#show: doc => conf(" block.
         marker = typ.find("#show: doc => conf(")
