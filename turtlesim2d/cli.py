@@ -9,7 +9,11 @@
     do that for every script of a folder.
 ``turtlesim2d sweep --kp START STOP N --kd START STOP N``
     Fly the square for a whole (Kp, Kd) grid at once and map mission time, worst vertex error
-    and score, with the Jury boundary of the linear heading loop (``-o sweep.png``).
+    and score, with the Jury boundary of the linear heading loop (``-o sweep.png``); with
+    ``--script closed_loop.py``, the student's own script over the grid (``_kp:=`` ``_kd:=``).
+``turtlesim2d report closed_loop.py [-o ros4_report.pdf]``
+    The assignment's report, from the student's own script: its graded run, its code, its
+    trajectory and its gains (notebook 05 run for that script and exported to PDF).
 
 Every subcommand takes ``--json`` for one JSON object on stdout. Bad input, whether argparse
 or the kit finds it, prints one line on stderr naming the problem and what to do, and exits
@@ -84,23 +88,34 @@ def _number(text: str) -> float:
     return value
 
 
-def _waypoints(text: str) -> tuple[tuple[float, float], ...]:
-    """Parse ``"4,0 4,4 0,4 0,0"`` (or ``;``-separated) into waypoints."""
+def _pairs(text: str, noun: str, names: str, example: str) -> tuple[tuple[float, float], ...]:
+    """Parse ``"4,0 4,4"`` (or ``;``-separated) into pairs of finite numbers."""
     pairs = [p for p in text.replace(";", " ").split() if p]
     if not pairs:
-        raise argparse.ArgumentTypeError("the waypoint list is empty: give pairs like '4,0 4,4'")
+        short = " ".join(example.split()[:2])
+        raise argparse.ArgumentTypeError(f"the {noun} list is empty: give pairs like '{short}'")
     out = []
     for pair in pairs:
         parts = pair.split(",")
         if len(parts) != 2:
             raise argparse.ArgumentTypeError(
-                f"waypoint {pair!r} is not a pair x,y: write them like '4,0 4,4 0,4 0,0'"
+                f"{noun} {pair!r} is not a pair {names}: write them like '{example}'"
             )
         try:
             out.append((_number(parts[0]), _number(parts[1])))
         except argparse.ArgumentTypeError as exc:
-            raise argparse.ArgumentTypeError(f"waypoint {pair!r}: {exc}") from None
+            raise argparse.ArgumentTypeError(f"{noun} {pair!r}: {exc}") from None
     return tuple(out)
+
+
+def _waypoints(text: str) -> tuple[tuple[float, float], ...]:
+    """Parse ``"4,0 4,4 0,4 0,0"`` (or ``;``-separated) into waypoints."""
+    return _pairs(text, "waypoint", "x,y", "4,0 4,4 0,4 0,0")
+
+
+def _gain_sets(text: str) -> list[tuple[float, float]]:
+    """Parse ``"0.5,0 2,0.5 8,2"`` into (Kp, Kd) gain sets."""
+    return list(_pairs(text, "gain set", "Kp,Kd", "0.5,0 2,0.5 8,2"))
 
 
 def _output_folder(option: str, path: str | Path) -> Path:
@@ -447,8 +462,12 @@ def _cmd_grade(args: argparse.Namespace) -> int:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
+    from turtlesim2d.mission import DEFAULT_GAINS
     from turtlesim2d.sweep import DATA_SUFFIXES, FIGURE_SUFFIXES, sweep
 
+    if args.script and (args.kv is not None or args.max_speed is not None):
+        raise InputError("--kv and --max-speed set the kit's own mission; with --script the "
+                         "script's own controller sets its speed: leave them out")
     outputs = [Path(p) for p in args.output or []]
     for out in outputs:
         if out.suffix.lower() not in DATA_SUFFIXES + FIGURE_SUFFIXES:
@@ -460,15 +479,18 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         import matplotlib
 
         matplotlib.use("Agg")
-    result = sweep(
-        kp=args.kp,
-        kd=args.kd,
-        kv=args.kv,
-        max_speed=args.max_speed,
-        profile=args.profile,
-        workers=args.workers,
-        progress=False if args.no_progress else None,
-    )
+    progress = False if args.no_progress else None
+    if args.script:
+        from turtlesim2d.sweep import SCRIPT_KD, SCRIPT_KP, sweep_script
+
+        result = sweep_script(args.script, kp=args.kp or SCRIPT_KP, kd=args.kd or SCRIPT_KD,
+                              profile=args.profile, workers=args.workers, progress=progress)
+    else:
+        kv = DEFAULT_GAINS.kv if args.kv is None else args.kv
+        speed = DEFAULT_GAINS.max_speed if args.max_speed is None else args.max_speed
+        result = sweep(kp=args.kp or (0.5, 20.0, 40), kd=args.kd or (-2.0, 8.0, 40), kv=kv,
+                       max_speed=speed, profile=args.profile, workers=args.workers,
+                       progress=progress)
     written = [result.save(out) for out in outputs]
     summary = result.summary()
     if args.json:
@@ -477,11 +499,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         _print_json(data)
         return 0
     k, d = result.kp, result.kd
-    print(
-        f"Sweep of {summary['missions']} square missions, profile {args.profile!r}: "
-        f"Kp {k[0]:g}..{k[-1]:g} ({k.size}), Kd {d[0]:g}..{d[-1]:g} ({d.size}), "
-        f"Kv={args.kv:g}, max speed {args.max_speed:g} m/s"
-    )
+    print(f"Sweep of {result.subject()}: Kp {k[0]:g}..{k[-1]:g} ({k.size}), "
+          f"Kd {d[0]:g}..{d[-1]:g} ({d.size})")
     print(
         f"{summary['passed']} pass (4/4 vertices on time), {summary['timed_out']} time out; "
         f"inside the Jury region of the linear loop: {summary['passed_inside_jury']} pass, "
@@ -493,13 +512,76 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             f"fastest pass: Kp={best['kp']:.3g}, Kd={best['kd']:.3g} in "
             f"{best['mission_time']:.1f} s (worst vertex {best['worst_error']:.3f} m)"
         )
+    unit = "runs" if args.script else "missions"
     print(
-        f"{summary['wall_time_s']:.2f} s wall, {summary['missions_per_s']:.0f} missions/s, "
+        f"{summary['wall_time_s']:.2f} s wall, {summary['missions_per_s']:.3g} {unit}/s, "
         f"{result.batch.stats['workers']} thread(s)"
     )
     for path in written:
         print(f"wrote {path}")
     return 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    """``report closed_loop.py``: the report of the student's own script, as a PDF."""
+    import time
+
+    from turtlesim2d.script_report import pdf_pages, render_report
+
+    script = Path(args.script)
+    if script.suffix != ".py" or not script.is_file():
+        raise InputError(f"{script}: no such script; give the path of the student's "
+                         "closed_loop.py")
+    if Path(args.output).suffix.lower() != ".pdf":
+        raise InputError(f"-o {args.output}: the report is a PDF: give a file ending in .pdf, "
+                         "e.g. ros4_report.pdf")
+    out = _output_folder("-o", args.output)
+    if args.ipynb:
+        _output_folder("--ipynb", args.ipynb)
+    sweep = None
+    if args.sweep or args.sweep_kp or args.sweep_kd:
+        from turtlesim2d.sweep import SCRIPT_KD, SCRIPT_KP
+
+        sweep = {"kp": tuple(args.sweep_kp or SCRIPT_KP), "kd": tuple(args.sweep_kd or SCRIPT_KD)}
+    start = time.perf_counter()
+    path = render_report(script, out, name=args.name, gains=args.gains, sweep=sweep,
+                         profile=args.profile, notebook=args.notebook, ipynb=args.ipynb)
+    print(f"wrote {path} ({pdf_pages(path)} pages, {time.perf_counter() - start:.1f} s)"
+          + (f" and {args.ipynb}" if args.ipynb else ""))
+    return 0
+
+
+def _add_report_parser(sub: argparse._SubParsersAction) -> None:
+    r = sub.add_parser(
+        "report",
+        help="the assignment's report of a student's closed_loop.py: ros4_report.pdf from its "
+        "own run (notebook 05)",
+        epilog="Figures, tables and code excerpts come from the script's own graded run; the "
+        "prose is yours: write it in your copy of notebooks/05_report.ipynb and give it with "
+        "--notebook (without it the PDF has marked placeholders).",
+    )
+    r.add_argument("script", metavar="closed_loop.py", help="the student's script")
+    r.add_argument("-o", "--output", default="ros4_report.pdf", metavar="PDF",
+                   help="the PDF to write (%(default)s, the name the assignment asks for)")
+    r.add_argument("--name", default=None, help="the student's name for the title line")
+    r.add_argument("--gains", type=_gain_sets, default=None, metavar='"Kp,Kd ..."',
+                   help="the gain sets the Kp/Kd section runs (default '0.5,0 2,0.5 8,2 12,4'); "
+                   "the script itself when it reads ~kp and ~kd, else the kit's mission")
+    r.add_argument("--sweep", action="store_true",
+                   help="also run the script over a 5 x 5 (Kp, Kd) grid (it must read ~kp, ~kd)")
+    r.add_argument("--sweep-kp", type=_number, nargs=3, metavar=("START", "STOP", "N"),
+                   default=None, help="the sweep's Kp grid (1 9 5; implies --sweep)")
+    r.add_argument("--sweep-kd", type=_number, nargs=3, metavar=("START", "STOP", "N"),
+                   default=None, help="the sweep's Kd grid (0 2 5; implies --sweep)")
+    r.add_argument("--profile", choices=sorted(PROFILES), default=None,
+                   help="robot behaviour (gazebo, the autograder's world)")
+    r.add_argument("--notebook", default=None, metavar="REPORT.ipynb",
+                   help="your copy of notebooks/05_report.ipynb, with your prose (default: the "
+                   "kit's template)")
+    r.add_argument("--ipynb", default=None, metavar="OUT.ipynb",
+                   help="also write the executed notebook (open it in JupyterLab to write your "
+                   "prose, then give it back with --notebook)")
+    r.set_defaults(func=_cmd_report)
 
 
 def _cmd_autograder(args: argparse.Namespace) -> int:
@@ -606,18 +688,24 @@ def _add_robust_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _add_mission_options(parser: argparse.ArgumentParser) -> None:
-    """Add the options that ``mission`` and ``sweep`` share: --kv, --max-speed, --profile."""
+def _add_mission_options(parser: argparse.ArgumentParser, *, unset: bool = False) -> None:
+    """Add the options that ``mission`` and ``sweep`` share: --kv, --max-speed, --profile.
+
+    With ``unset`` the defaults are None (``sweep`` fills them in, and refuses them with
+    ``--script``), and the help names the kit's defaults.
+    """
     from turtlesim2d.mission import DEFAULT_GAINS
 
+    kv, speed = DEFAULT_GAINS.kv, DEFAULT_GAINS.max_speed
     parser.add_argument(
-        "--kv", type=_number, default=DEFAULT_GAINS.kv, help="distance P gain, 1/s (%(default)s)"
+        "--kv", type=_number, default=None if unset else kv,
+        help=f"distance P gain, 1/s ({kv:g})",
     )
     parser.add_argument(
         "--max-speed",
         type=_number,
-        default=DEFAULT_GAINS.max_speed,
-        help="speed cap, m/s (%(default)s)",
+        default=None if unset else speed,
+        help=f"speed cap, m/s ({speed:g})",
     )
     parser.add_argument(
         "--profile",
@@ -744,25 +832,35 @@ def build_parser() -> argparse.ArgumentParser:
     _add_autograder_parser(sub)
 
     w = sub.add_parser(
-        "sweep", help="fly the square for a (Kp, Kd) grid and map time, error and score"
+        "sweep", help="fly the square for a (Kp, Kd) grid and map time, error and score; "
+        "--script: a student's own closed_loop.py over the grid",
+        epilog="--script runs the script unmodified at each grid point with _kp:=Kp _kd:=Kd "
+        "(as rosrun passes private parameters): it must read them with "
+        "rospy.get_param('~kp', ...) and rospy.get_param('~kd', ...). That is checked in its "
+        "source first (at once, naming the line), then by running it: a corner of the grid "
+        "and its two neighbours run first, and the sweep stops unless its commands change "
+        "with each gain.",
     )
     w.add_argument(
         "--kp",
         type=_number,
         nargs=3,
         metavar=("START", "STOP", "N"),
-        default=[0.5, 20.0, 40],
-        help="Kp grid (default 0.5 20 40)",
+        default=None,
+        help="Kp grid (default 0.5 20 40; with --script 1 9 5)",
     )
     w.add_argument(
         "--kd",
         type=_number,
         nargs=3,
         metavar=("START", "STOP", "N"),
-        default=[-2.0, 8.0, 40],
-        help="Kd grid (default -2 8 40)",
+        default=None,
+        help="Kd grid (default -2 8 40; with --script 0 2 5)",
     )
-    _add_mission_options(w)
+    w.add_argument("--script", default=None, metavar="closed_loop.py",
+                   help="run this script over the grid instead of the kit's mission (it reads "
+                   "~kp and ~kd); every run in its own box, --workers at a time")
+    _add_mission_options(w, unset=True)
     w.add_argument(
         "-o",
         "--output",
@@ -776,6 +874,8 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     w.add_argument("--json", action="store_true", help="print one JSON object")
     w.set_defaults(func=_cmd_sweep)
+
+    _add_report_parser(sub)
     parser.commands.update(sub.choices)
     return parser
 
