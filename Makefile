@@ -43,10 +43,10 @@ test-unprivileged: $(STAMP)
 lab: $(STAMP)
 	$(BIN)/jupyter lab notebooks/01_angle_wrapping.ipynb
 
-# Every report figure into figures/, then notebooks/05_report.ipynb run and exported to
-# ros4_report.pdf here (pip only: nbconvert -> pandoc -> Typst).
+# notebooks/05_report.ipynb (your prose; MY_SCRIPT: your closed_loop.py, next to it by
+# default) run and exported to ros4_report.pdf here (pip only: nbconvert -> pandoc -> Typst).
+# The same for any script: turtlesim2d report closed_loop.py -o ros4_report.pdf (README).
 report: $(STAMP)
-	$(BIN)/python -m turtlesim2d.report figures --out figures
 	$(BIN)/python -m turtlesim2d.report pdf notebooks/05_report.ipynb --execute -o ros4_report.pdf
 
 # The student versions of the notebooks with exercises (solutions removed, checks kept) into

@@ -52,6 +52,7 @@ __all__ = [
     "analysis_markdown",
     "animate",
     "build_figures",
+    "execute_notebook",
     "export_pdf",
     "figure_commands",
     "figure_gain_comparison",
@@ -1092,6 +1093,51 @@ class TypstPDFExporter(Exporter):
         return pdf, resources
 
 
+def execute_notebook(nb: Any, folder: str | Path, *, timeout: int = 600) -> Any:
+    """Run a notebook top to bottom in a fresh kernel, in ``folder``, in place.
+
+    Parameters
+    ----------
+    nb : nbformat.NotebookNode
+        The notebook; its outputs are replaced.
+    folder : str or Path
+        The kernel's working directory (relative paths in the notebook start there).
+    timeout : int
+        Per-cell time limit (s).
+
+    Returns
+    -------
+    nbformat.NotebookNode
+        The same notebook, run.
+
+    Raises
+    ------
+    InputError
+        When a cell fails: its exception and message, on one line. The kernel's own
+        output (its start-up warnings, what its child processes print as it shuts down)
+        is kept out of the caller's terminal.
+    """
+    from nbclient import NotebookClient
+    from nbclient.exceptions import CellExecutionError
+
+    client = NotebookClient(nb, timeout=timeout, kernel_name="python3",
+                            resources={"metadata": {"path": str(folder)}})
+    with tempfile.TemporaryFile() as kernel_log:
+        try:
+            client.execute(stdout=kernel_log, stderr=kernel_log)
+        except CellExecutionError as exc:
+            raise InputError(f"the notebook failed: {_cell_error(exc)}") from None
+    return nb
+
+
+def _cell_error(exc: Exception) -> str:
+    """Return the last line of a failed cell's traceback (the exception and its message)."""
+    text = re.sub(r"\x1b\[[0-9;]*m", "", str(exc))
+    lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
+    errors = [ln for ln in lines if re.match(r"^[A-Za-z_.]*(Error|Exception)\b", ln)]
+    return (errors or lines or ["a cell failed"])[-1]
+
+
 def export_pdf(
     notebook: str | Path,
     output: str | Path | None = None,
@@ -1124,11 +1170,7 @@ def export_pdf(
         raise InputError(f"notebook {notebook} not found: give the path of an .ipynb file")
     nb = nbformat.read(notebook, as_version=4)
     if execute:
-        from nbconvert.preprocessors import ExecutePreprocessor
-
-        ExecutePreprocessor(timeout=timeout).preprocess(
-            nb, {"metadata": {"path": str(notebook.parent.resolve())}}
-        )
+        execute_notebook(nb, notebook.parent.resolve(), timeout=timeout)
     resources = {"metadata": {"path": str(notebook.parent.resolve()), "name": notebook.stem}}
     pdf, _ = TypstPDFExporter().from_notebook_node(nb, resources=resources)
     out = Path(output) if output is not None else notebook.with_suffix(".pdf")

@@ -978,14 +978,6 @@ def _with_parameters(nb: Any, values: dict[str, Any]) -> Any:
     return nb
 
 
-def _cell_error(exc: Exception) -> str:
-    """Return the last line of a failed cell's traceback (the exception and its message)."""
-    text = re.sub(r"\x1b\[[0-9;]*m", "", str(exc))
-    lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
-    errors = [ln for ln in lines if re.match(r"^[A-Za-z_.]*(Error|Exception)\b", ln)]
-    return (errors or lines or ["the report notebook failed"])[-1]
-
-
 def render_report(
     script: str | Path,
     output: str | Path = "ros4_report.pdf",
@@ -1033,13 +1025,9 @@ def render_report(
     InputError
         For a missing script or notebook, or a cell that fails (its error, on one line).
     """
-    import tempfile
-
     import nbformat
-    from nbclient import NotebookClient
-    from nbclient.exceptions import CellExecutionError
 
-    from turtlesim2d.report import TypstPDFExporter
+    from turtlesim2d.report import TypstPDFExporter, execute_notebook
 
     path = Path(script)
     if not path.is_file() or path.suffix != ".py":
@@ -1063,15 +1051,10 @@ def render_report(
     else:
         nb, folder = template_notebook(), path.resolve().parent
     nb = _with_parameters(nb, values)
-    client = NotebookClient(nb, timeout=timeout, kernel_name="python3",
-                            resources={"metadata": {"path": str(folder)}})
-    # The kernel's own stdout and stderr (its start-up warnings, and what its child
-    # processes print when it shuts down) stay out of the command's output.
-    with tempfile.TemporaryFile() as kernel_log:
-        try:
-            client.execute(stdout=kernel_log, stderr=kernel_log)
-        except CellExecutionError as exc:
-            raise InputError(f"the report notebook failed: {_cell_error(exc)}") from None
+    try:
+        execute_notebook(nb, folder, timeout=timeout)
+    except InputError as exc:
+        raise InputError(f"the report {exc}") from None
     if ipynb is not None:
         nbformat.write(nb, Path(ipynb))
     resources = {"metadata": {"path": str(folder), "name": "ros4_report"}}
