@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import math
 
 import matplotlib
@@ -251,3 +252,51 @@ def test_gazebo_wheel_ramp_makes_brisk_gains_overshoot():
     gentle = an.compare_turn(1, 0, profile="gazebo")
     assert gentle["rms"] < math.radians(5)
     assert gentle["rms"] < cmp["rms"] / 5
+
+
+def test_stability_region_labels_never_overlap_or_cover_a_marker():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+    from matplotlib.transforms import Bbox
+
+    from turtlesim2d.plotting import label_points
+
+    marks = ((1.0, 0.0), (2.0, 0.5), (4.0, 1.0), (8.0, 2.0), (10.0, 0.0), (15.0, 2.0),
+             (12.0, 4.0), (0.5, 0.0))
+    for size in ((6.5, 4.5), (4.0, 3.0)):
+        fig = Figure(figsize=size, layout="constrained")
+        ax = an.plot_stability_region(mark=marks, ax=fig.add_subplot())
+        fig.savefig(io.BytesIO(), format="png")
+        (labels,) = [a for a in ax.get_children() if hasattr(a, "boxes")]
+        boxes = labels.boxes
+        assert len(boxes) == len(marks)
+        for i, a in enumerate(boxes):
+            assert ax.bbox.x0 <= a.x0 and a.x1 <= ax.bbox.x1
+            assert ax.bbox.y0 <= a.y0 and a.y1 <= ax.bbox.y1
+            for b in boxes[i + 1 :]:
+                assert not a.overlaps(b), size
+            for x, y in ax.transData.transform(np.asarray(marks)):
+                assert not a.overlaps(Bbox.from_bounds(x - 3, y - 3, 6, 6)), size
+    with pytest.raises(InputError, match="one label per point"):
+        label_points(ax, [(1.0, 2.0)], [])
+
+
+def test_step_response_legend_is_below_the_curves():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig = Figure(figsize=(6.5, 5.0), layout="constrained")
+    canvas = FigureCanvasAgg(fig)
+    axes = fig.subplots(2, 1, sharex=True)
+    an.plot_step_responses([(1.0, 0.0), (2.0, 0.5), (15.0, 2.0)], axes=axes)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    legend = axes[1].get_legend()
+    assert axes[0].get_legend() is None and len(legend.texts) == 3
+    assert legend.get_window_extent(renderer).y1 <= axes[1].bbox.y0

@@ -218,6 +218,14 @@ HELP = "--help`"  # argparse's errors end "; see `turtlesim2d COMMAND --help`"
         (["mission", "--plot", "x.jpeg"], "--plot x.jpeg", "must end in .png, .pdf or .svg"),
         (["sweep", "-o", "maps.txt"], "-o maps.txt", "must end in"),
         (["sweep", "--workers", "0"], "workers must be", ">= 1"),
+        # the report and the script sweep
+        (["report", "nope.py"], "nope.py: no such script", "closed_loop.py"),
+        (["report", "t.csv"], "t.csv: no such script", "closed_loop.py"),
+        (["report", "x.py", "--gains", "1"], "gain set '1' is not a pair Kp,Kd", "write them"),
+        (["report", "x.py", "--profile", "webots"], "invalid choice: 'webots'", "choose from"),
+        (["sweep", "--script", "t.csv"], "t.csv: no such script", "closed_loop.py"),
+        (["sweep", "--script", "x.py", "--max-speed", "1"], "--kv and --max-speed",
+         "leave them out"),
     ],
 )
 def test_bad_input_is_one_line_through_the_real_command_line(tmp_path, argv, problem, todo):
@@ -239,7 +247,7 @@ def test_ros_without_ros_is_one_line_through_the_real_command_line(tmp_path):
 
 
 def test_help_still_prints_the_usage(tmp_path):
-    for argv in ([], ["mission"], ["grade"], ["sweep"]):
+    for argv in ([], ["mission"], ["grade"], ["sweep"], ["report"]):
         code, out, err = run_real_cli(tmp_path, *argv, "--help")
         assert code == 0 and err == ""
         assert out.startswith("usage: turtlesim2d") and "options:" in out

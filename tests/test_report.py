@@ -199,3 +199,31 @@ def test_bad_typst_input_is_an_input_error():
     # A raw Typst block that does not compile.
     with pytest.raises(InputError, match="Typst"):
         report.markdown_to_pdf("```{=typst}\n#let x = (\n```\n")
+
+
+# -- captions keep with their tables and figures; table cells are not hyphenated ---------------
+def test_captions_become_the_caption_of_what_precedes_them():
+    md = ("| a | b |\n|--:|--:|\n| 1 | 2 |\n\n\n**Table 2.** Poles at [4, 4].\n\n"
+          "![png](img001.png)\n\n**Figure 4.** The [Kp, Kd] plane.\n\n![png](img002.png)\n\n"
+          "**Table 9.** not after a table\n")
+    out = report._attach_captions(md)
+    assert "| 1 | 2 |\n\nTable: **Table 2.** Poles at [4, 4]." in out
+    assert "![**Figure 4.** The \\[Kp, Kd\\] plane.](img001.png)" in out
+    assert "![](img002.png)" in out  # no caption: no figure, and no "png" caption either
+    assert "\n\n**Table 9.** not after a table" in out
+
+
+def test_a_caption_never_lands_on_the_page_after_its_table():
+    from pypdf import PdfReader
+
+    filler = "\n\n".join(f"Paragraph {k}: " + "words " * 60 for k in range(9))
+    rows = "\n".join(f"| {k} | row{k} | {k * k} |" for k in range(12))
+    md = (f"{filler}\n\n| n | name | over-the-top overshoot (°) |\n|--:|:--|--:|\n{rows}\n\n"
+          "**Table 2.** The caption of the table above.\n")
+    reader = PdfReader(io.BytesIO(report.markdown_to_pdf(md)))
+    pages = [p.extract_text() for p in reader.pages]
+    assert len(pages) >= 2
+    page = next(p for p in pages if "Table 2." in p)
+    assert "row0" in page and "row11" in page  # the whole table is on its caption's page
+    assert "over-the-top overshoot" in page.replace("\n", " ")
+    assert "oversho-" not in page and "over-\nshoot" not in page

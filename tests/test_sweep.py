@@ -2,6 +2,7 @@
 
 import csv
 import json
+from pathlib import Path
 
 import matplotlib
 import numpy as np
@@ -11,7 +12,8 @@ from turtlesim2d.analysis import is_stable
 from turtlesim2d.cli import main
 from turtlesim2d.errors import InputError
 from turtlesim2d.mission import run_mission
-from turtlesim2d.sweep import grid_axis, sweep
+from turtlesim2d.runtime import grade_script
+from turtlesim2d.sweep import ScriptRuns, grid_axis, sweep, sweep_script
 
 matplotlib.use("Agg")
 
@@ -122,3 +124,98 @@ def test_cli_sweep_unwritable_file_exits_2_without_traceback(tmp_path, capsys):
     assert main([*argv, "-o", str(tmp_path / "maps.csv")]) == 2
     err = capsys.readouterr().err
     assert "maps.csv" in err and "Traceback" not in err
+
+
+# -- a student's own script over the grid (sweep --script) -----------------------------------
+SCRIPTS = Path(__file__).parent / "scripts"
+PARAMS = SCRIPTS / "params_pd.py"
+
+
+@pytest.fixture(scope="module")
+def own():
+    return sweep_script(PARAMS, kp=(2.0, 12.0, 2), kd=(0.5, 4.0, 2), progress=False)
+
+
+def test_script_maps_are_the_scripts_own_runs(own):
+    assert isinstance(own.batch, ScriptRuns) and own.score.shape == (2, 2)
+    for r, kd in enumerate(own.kd):
+        for c, kp in enumerate(own.kp):
+            single = grade_script(PARAMS, args=[f"_kp:={float(kp)!r}", f"_kd:={float(kd)!r}"])
+            assert own.mission_time[r, c] == single.mission_time
+            assert own.score[r, c] == single.grade.score
+            worst = max(v.min_distance for v in single.grade.vertices)
+            assert own.worst_error[r, c] == worst
+            run = own.batch.results[r * 2 + c]
+            assert np.array_equal(run.command_log, single.command_log)
+    # (2, 0.5) is the script's own default: the nominal grade; (12, 4) times out
+    assert own.passed[0, 0] and own.timed_out[1, 1] and not own.passed[1, 1]
+    assert own.batch.defaults == (2.0, 0.5)
+
+
+def test_script_sweep_files_and_figure(own, tmp_path):
+    data = json.loads(own.save(tmp_path / "s.json").read_text())
+    assert data["script"].endswith("params_pd.py") and "kv" not in data
+    assert data["parameters"] == {"kp": "~kp", "kd": "~kd"}
+    assert data["maps"]["score"] == own.score.tolist()
+    fig = own.plot()
+    assert fig.texts[0].get_text().startswith(
+        "4 runs of params_pd.py (its own controller, _kp:=Kp _kd:=Kd), profile 'gazebo'")
+    assert len(fig.axes) == 6  # the kit's three maps and their colour bars
+    assert own.save(tmp_path / "s.png").stat().st_size > 0
+
+
+def test_a_script_with_hard_coded_gains_is_refused_before_any_run(monkeypatch):
+    import turtlesim2d.runtime as runtime
+
+    ran = []
+    monkeypatch.setattr(runtime, "grade_script", lambda *a, **k: ran.append(a))
+    with pytest.raises(InputError, match=r"^correct_pd.py does not read ~kp or ~kd"):
+        sweep_script(SCRIPTS / "correct_pd.py")
+    assert ran == []
+
+
+def test_a_script_that_ignores_what_it_reads_is_refused_after_three_runs(tmp_path):
+    ignored = tmp_path / "closed_loop.py"
+    ignored.write_text(PARAMS.read_text().replace("Controller(P=Kp, D=Kd)",
+                                                  "Controller(P=2.0, D=0.5)"))
+    with pytest.raises(InputError) as info:
+        sweep_script(ignored, kp=(1.0, 9.0, 5), kd=(0.0, 2.0, 5), progress=False)
+    message = str(info.value)
+    assert "\n" not in message
+    assert message.startswith("closed_loop.py reads ~kp (line ")
+    assert "its commands did not change when Kp went from 1 to 3" in message
+
+
+def test_only_kd_ignored_names_kd(tmp_path):
+    half = tmp_path / "closed_loop.py"
+    half.write_text(PARAMS.read_text().replace("Controller(P=Kp, D=Kd)",
+                                               "Controller(P=Kp, D=0.5)"))
+    with pytest.raises(InputError, match=r"reads ~kd .* when Kd went from 0 to 1"):
+        sweep_script(half, kp=(1.0, 9.0, 2), kd=(0.0, 1.0, 2), progress=False)
+
+
+def test_cli_sweep_script(tmp_path, capsys):
+    fig = tmp_path / "own.png"
+    argv = ["sweep", "--script", str(PARAMS), "--kp", "2", "4", "2", "--kd", "0.5", "0.5", "1",
+            "--no-progress", "-o", str(fig)]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("Sweep of 2 runs of params_pd.py (its own controller")
+    assert "2 pass" in out and "runs/s" in out and f"wrote {fig}" in out
+    assert main([*argv[:-2], "--json"]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert printed["summary"]["passed"] == 2 and printed["script"] == str(PARAMS.resolve())
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--script", str(SCRIPTS / "correct_pd.py")], "correct_pd.py does not read ~kp"),
+        (["--script", str(PARAMS), "--kv", "2"], "--kv and --max-speed set the kit's own"),
+        (["--script", "nowhere.py"], "nowhere.py: no such script"),
+    ],
+)
+def test_cli_sweep_script_refusals_are_one_line(argv, message, capsys):
+    assert main(["sweep", *argv]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and message in err and "Traceback" not in err

@@ -885,10 +885,11 @@ def _attach_captions(markdown: str) -> str:
         text = block.strip()
         prev = next((i for i in range(len(out) - 1, -1, -1) if out[i].strip()), None)
         last = out[prev].strip() if prev is not None else ""
-        if _CAPTION.match(text) and last.startswith("|") and "\n" in last:
+        kind = _CAPTION.match(text)
+        if kind and kind.group(1) == "Table" and last.startswith("|") and "\n" in last:
             out.append("Table: " + " ".join(text.split("\n")))
             continue
-        if _CAPTION.match(text) and _IMAGE_ALONE.match(last):
+        if kind and kind.group(1) == "Figure" and _IMAGE_ALONE.match(last):
             caption = " ".join(text.split("\n")).replace("]", "\\]").replace("[", "\\[")
             out[prev] = f"![{caption}]({_IMAGE_ALONE.match(last).group(1)})"
             continue

@@ -1054,7 +1054,7 @@ def render_report(
     try:
         execute_notebook(nb, folder, timeout=timeout)
     except InputError as exc:
-        raise InputError(f"the report {exc}") from None
+        raise InputError(str(exc).replace("the notebook", "the report notebook")) from None
     if ipynb is not None:
         nbformat.write(nb, Path(ipynb))
     resources = {"metadata": {"path": str(folder), "name": "ros4_report"}}

@@ -371,8 +371,8 @@ class SweepResult:
                     and self.kd.min() <= kd_m <= self.kd.max()
                 ):
                     ax.plot(kp_m, kd_m, "o", mfc="w", mec="k", ms=6)
-            ax.set_xlim(self.kp.min(), self.kp.max())
-            ax.set_ylim(self.kd.min(), self.kd.max())
+            ax.set_xlim(*_limits(self.kp))
+            ax.set_ylim(*_limits(self.kd))
             ax.set_xlabel("Kp (1/s)")
             ax.set_title(title)
         axes[0].set_ylabel("Kd (per tick)")
@@ -383,6 +383,12 @@ class SweepResult:
             f"{s['timed_out']} time out ({limit or 240:g} s)"
         )
         return fig
+
+
+def _limits(axis: np.ndarray) -> tuple[float, float]:
+    """Return an axis' plot limits: its ends, or half a unit around a single value."""
+    lo, hi = float(axis.min()), float(axis.max())
+    return (lo - 0.5, hi + 0.5) if lo == hi else (lo, hi)
 
 
 def sweep(
