@@ -287,9 +287,8 @@ def test_step_response_legend_is_below_the_curves():
     import matplotlib
 
     matplotlib.use("Agg")
-    from matplotlib.figure import Figure
-
     from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
     fig = Figure(figsize=(6.5, 5.0), layout="constrained")
     canvas = FigureCanvasAgg(fig)
