@@ -764,3 +764,29 @@ def test_rosrun_arguments_reach_the_script(tmp_path):
     with pytest.raises(InputError, match="list of strings"):
         grade_script(path, args="_kp:=3")
 
+
+
+def test_warm_keeper_outlives_an_interrupt_of_the_graders_process_group():
+    # JupyterLab's "interrupt kernel" and Ctrl-C signal the grader's whole process group:
+    # the warm keeper (a fork server) must neither die nor print a traceback, and the next
+    # grade still gets a warm box
+    code = textwrap.dedent("""
+        import os, signal, sys, time
+        from turtlesim2d.runtime import grade_script, sandbox
+        first = grade_script(sys.argv[1])
+        server = sandbox._WARM["server"]
+        try:
+            os.killpg(os.getpgid(0), signal.SIGINT)
+            time.sleep(0.5)
+        except KeyboardInterrupt:
+            pass
+        time.sleep(0.5)
+        second = grade_script(sys.argv[1])
+        print(server.proc.poll() is None, sandbox._WARM.get("server") is server,
+              first.grade.score, second.grade.score)
+    """)
+    done = subprocess.run([sys.executable, "-c", code, str(SCRIPTS / "correct_pd.py")],
+                          capture_output=True, text=True, timeout=120, start_new_session=True)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "Traceback" not in done.stderr and "KeyboardInterrupt" not in done.stderr
+    assert done.stdout.split() == ["True", "True", "60.0", "60.0"]

@@ -1119,6 +1119,10 @@ def _serve_warm(cfg: dict[str, Any]) -> int:
         sock.send(b"no: it has threads")
         return 1
     sock.send(b"ready " + json.dumps(loaded).encode())
+    # Ctrl-C in the grader's terminal, or JupyterLab interrupting (or shutting down) the
+    # kernel that grades, signals the whole process group: the keeper outlives that quietly
+    # and ends when the grader closes its end of the socket.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     while True:
         try:
             msg, fds, _flags, _addr = socket.recv_fds(sock, 1 << 20, 64)
@@ -1130,6 +1134,7 @@ def _serve_warm(cfg: dict[str, Any]) -> int:
         pid = os.fork()
         if pid == 0:
             sock.close()
+            signal.signal(signal.SIGINT, signal.default_int_handler)  # as a cold keeper has it
             report, control, out, err, *box_fds = fds
             policy.update(report_fd=report, control_fd=control, stdout=out, stderr=err,
                           fd_pairs=[[a, b] for a, b in zip(box_fds, policy["fds"],
