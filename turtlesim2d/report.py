@@ -534,7 +534,7 @@ def figure_paths(
     -------
     matplotlib.figure.Figure
         The whole square on the left (the seed's -1..5 m view: a run that wanders off leaves
-        the frame, and its label says so), the zoom on the right.
+        the frame, and its label says so), the zoom on the right, the legend below both.
     """
     from matplotlib.patches import Circle
 
@@ -552,7 +552,12 @@ def figure_paths(
         zoom.plot(traj.x, traj.y, lw=1.5)
     ax.set_xlim(-1.0, 5.0)
     ax.set_ylim(-1.0, 5.0)
-    ax.legend(fontsize="small", loc="center")
+    # below both panels: inside the square it would hide the paths it names
+    ax.get_legend().remove()  # plot_trajectory's own, inside the square
+    handles, labels = ax.get_legend_handles_labels()
+    order = sorted(range(len(labels)), key=lambda i: labels[i] == "waypoints")  # runs first
+    fig.legend([handles[i] for i in order], [labels[i] for i in order], fontsize="small",
+               loc="outside lower center", ncols=2 if len(entries) > 2 else 3, frameon=False)
     ax.set_title(title, fontsize="medium")
     cx, cy = SQUARE[1]
     zoom.add_patch(Circle((cx, cy), TOLERANCE, fill=False, ls="--", color="k", lw=1))
@@ -563,7 +568,7 @@ def figure_paths(
     zoom.grid(True)
     zoom.set_xlabel("x (m)")
     zoom.set_ylabel("y (m)")
-    zoom.set_title("Zoom on vertex 2 [4, 4] (circle: 0.1 m)", fontsize="medium")
+    zoom.set_title("Vertex 2 [4, 4], 0.1 m circle", fontsize="medium")
     return fig
 
 
@@ -645,7 +650,7 @@ def figure_heading_errors(entries: Sequence[tuple[str, Any, Any, Any, Any]],
 
 
 def figure_commands(result: MissionResult) -> Figure:
-    """Return the commanded v and ω over time, with the heading error.
+    """Return v and ω as commanded and as the robot moved, with the heading error.
 
     Parameters
     ----------
@@ -655,21 +660,27 @@ def figure_commands(result: MissionResult) -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
-        Three stacked axes sharing time.
+        Three stacked axes sharing time: v and ω as the controller sent them and as the
+        robot moved (its ground truth at 30 Hz: the wheel ramp's lag under ``gazebo``, the
+        firmware's clamp under ``burger``), then the heading error.
     """
     fig = _figure(figsize=(8.0, 6.0))
     axes = fig.subplots(3, 1, sharex=True)
-    c = result.commands
-    axes[0].step(c.t, c.v, where="post", color="C0")
-    axes[0].set_ylabel("v (m/s)")
-    axes[1].step(c.t, c.omega, where="post", color="C1")
-    axes[1].set_ylabel("ω (rad/s)")
+    c, traj = result.commands, result.trajectory
+    clamp = " (clamped to 0.22 m/s, 2.84 rad/s)" if result.profile.clamp else ""
+    for ax, sent, did, unit in ((axes[0], c.v, traj.v, "v (m/s)"),
+                                (axes[1], c.omega, traj.omega, "ω (rad/s)")):
+        ax.step(c.t, sent, where="post", color="C1", lw=1, zorder=3, label="commanded")
+        ax.plot(traj.t, did, color="C0", lw=2, alpha=0.45, label="what the robot did" + clamp)
+        ax.set_ylabel(unit)
+    axes[0].legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncols=2, fontsize="small",
+                   frameon=False)
     axes[2].plot(c.t, np.degrees(c.heading_error), color="C2")
     axes[2].set_ylabel("heading error (deg)")
     axes[2].set_xlabel("t (s)")
     for ax in axes:
         ax.grid(True)
-    axes[0].set_title(f"Commands, {_label(result)} ({result.profile.name})", fontsize="medium")
+    fig.suptitle(f"Commands, {_label(result)} ({result.profile.name})", fontsize="medium")
     return fig
 
 

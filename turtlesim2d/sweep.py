@@ -349,6 +349,8 @@ class SweepResult:
         for ax, (title, data, style) in zip(axes, panels, strict=True):
             mesh = ax.pcolormesh(self.kp, self.kd, data, shading="nearest", **style)
             cbar = fig.colorbar(mesh, ax=ax, shrink=0.9)
+            if title.startswith("score"):  # the rubric's steps, not the bins' edges
+                cbar.set_ticks([0, 12.5, 25, 37.5, 50, 60])
             if title.startswith("worst"):
                 cbar.ax.axhline(b.tolerance, color="w", lw=2)
                 cbar.ax.axhline(b.tolerance, color="k", lw=0.8)
