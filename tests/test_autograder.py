@@ -9,6 +9,7 @@ against the seed's rubric.
 import json
 import math
 import os
+import re
 import shutil
 import stat
 import subprocess
@@ -138,7 +139,11 @@ def test_the_seed_sample_gets_no_vertex(tmp_path, zip_path):
     data, _ = run_autograder(root)
     assert all(t["score"] == 0 for t in named(data, "Vertex"))
     assert data["score"] == POINTS_ON_TIME  # it does exit by itself, on time
-    assert named(data, "The robot stops")[0]["status"] == "failed"
+    stop = named(data, "The robot stops")[0]
+    assert stop["status"] == "failed"
+    # its v = 0.5 m/s is held by the plugin: about 1.5 m in the 3 s after it ended
+    went = float(re.search(r"had gone ([0-9.]+) m further", stop["output"]).group(1))
+    assert went == pytest.approx(1.5, abs=0.2)
     assert "no ros4_report.pdf" in named(data, "ros4_report.pdf")[0]["output"]
 
 

@@ -348,9 +348,12 @@ def _stop_sentence(result: Any) -> str:
     where = f"it ended at ({x:.2f}, {y:.2f}) m, {math.hypot(x, y):.2f} m from the origin"
     if result.stopped:
         return f"{where}, stopped"
-    return (f"{where}, still moving: its last command was v={result.last_command[0]:g} m/s, "
-            f"omega={result.last_command[1]:g} rad/s, which Gazebo holds; publish a zero "
-            "Twist before exiting")
+    from turtlesim2d.runtime.common import COAST_S
+
+    return (f"{where} when the script ended, but still moving: its last command was "
+            f"v={result.last_command[0]:g} m/s, omega={result.last_command[1]:g} rad/s, which "
+            f"Gazebo holds, so {COAST_S:g} s later the robot had gone "
+            f"{result.coast_distance:.2f} m further; publish a zero Twist before exiting")
 
 
 def _report_test(submission: Path, config: AutograderConfig) -> dict[str, Any]:
