@@ -378,7 +378,9 @@ class SweepResult:
             ax.set_xlabel("Kp (1/s)")
             ax.set_title(title)
         axes[0].set_ylabel("Kd (per tick)")
-        axes[0].legend(loc="upper right", fontsize="small")
+        # below the maps: on a panel it would hide the cells under it
+        fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center",
+                   fontsize="small", frameon=False)
         s = self.summary()
         fig.suptitle(
             f"{self.subject()}: {s['passed']} pass, "
