@@ -790,3 +790,28 @@ def test_warm_keeper_outlives_an_interrupt_of_the_graders_process_group():
     assert done.returncode == 0, done.stderr[-2000:]
     assert "Traceback" not in done.stderr and "KeyboardInterrupt" not in done.stderr
     assert done.stdout.split() == ["True", "True", "60.0", "60.0"]
+
+
+def test_a_non_finite_cmd_vel_is_ignored_and_reported(tmp_path):
+    # Gazebo's plugin would take a NaN twist; the grader ignores it and says so, in-process
+    # as with --ros (the stand-in once dropped it before the grader saw it)
+    script = write_script(tmp_path, """
+        rospy.init_node("nan")
+        pub = rospy.Publisher("/cmd_vel", Twist, queue_size=10)
+        rate = rospy.Rate(10)
+        rate.sleep()
+        bad = Twist()
+        bad.linear.x = float("nan")
+        pub.publish(bad)
+        rate.sleep()
+        pub.publish(Twist())
+        rate.sleep()
+    """)
+    r = grade_script(script)
+    assert r.status == "finished"
+    assert len(r.details["bad_commands"]) == 1
+    t, v, w = r.details["bad_commands"][0]
+    assert t == pytest.approx(0.1) and math.isnan(v) and w == 0.0
+    assert r.details["commands"] == 1  # the zero twist; the NaN one never reached the robot
+    assert any("non-finite cmd_vel" in n for n in r.notes), r.notes
+    assert r.last_command == (0.0, 0.0)

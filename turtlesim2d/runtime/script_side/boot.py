@@ -78,7 +78,6 @@ class _Runner:
                 initialized=world.initialized,
                 shutdown_reason=world.shutdown_reason,
                 limit_hit=world.limit_hit,
-                commands=world.commands,
                 published={k: list(v) for k, v in world.published.items()},
                 lost=dict(world.lost),
                 subscribed=dict(world.subscribed),
