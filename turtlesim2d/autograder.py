@@ -36,6 +36,7 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
+from turtlesim2d.assignment import POINTS_ON_TIME, POINTS_PER_VERTEX, SQUARE, TIME_LIMIT
 from turtlesim2d.errors import InputError
 
 __all__ = ["AutograderConfig", "build", "grade_submission", "run", "selftest", "summarize"]
@@ -79,15 +80,20 @@ class AutograderConfig:
     """
 
     profile: str = "gazebo"
-    time_limit: float = 240.0
+    time_limit: float = TIME_LIMIT
     robust: bool = True
     closed_loop: bool = True
     open_loop_penalty: float = 0.0
-    points_per_vertex: float = 12.5
-    points_on_time: float = 10.0
+    points_per_vertex: float = POINTS_PER_VERTEX
+    points_on_time: float = POINTS_ON_TIME
     script_name: str = "closed_loop.py"
     report_name: str = "ros4_report.pdf"
     visibility: str = "visible"
+
+    @property
+    def max_score(self) -> float:
+        """The autograded points: every vertex and the on-time points."""
+        return len(SQUARE) * self.points_per_vertex + self.points_on_time
 
     def __post_init__(self) -> None:
         from turtlesim2d.model import PROFILES
@@ -306,7 +312,7 @@ def _info_tests(result: Any, script: Path, submission: Path, config: AutograderC
 
         check = check_closed_loop(script, nominal=result, **grade_options)
         out = f"{check.verdict}: {check.why}"
-        if check.open_loop and config.open_loop_penalty and check.verdict != "not checked":
+        if check.open_loop and config.open_loop_penalty:
             penalty = config.open_loop_penalty
             out += f". The course takes {penalty:g} points off for an open-loop script."
         elif check.open_loop:
@@ -317,8 +323,10 @@ def _info_tests(result: Any, script: Path, submission: Path, config: AutograderC
     if config.robust and config.profile == "gazebo":
         from turtlesim2d.robust import robust_script
 
-        rob = robust_script(script, **{k: v for k, v in grade_options.items()
-                                       if k not in ("profile",)})
+        # the grade above is the nominal variant when it ran with the variants' time limit
+        same = config.time_limit == TIME_LIMIT
+        rob = robust_script(script, nominal=result if same else None,
+                            **{k: v for k, v in grade_options.items() if k != "profile"})
         tests.append(_test("How sure the verdict is (12 plausible Gazebo variants)", 0.0, 0.0,
                            rob.robust, rob.summary, config))
     stopped_at_origin = result.stopped and math.hypot(result.truth.x[-1],
@@ -435,7 +443,7 @@ def _missing(listing: list[str], config: AutograderConfig, elapsed: float) -> di
            f"graded. You submitted: {shown}.{hint} The assignment (4.8) asks for exactly "
            f"{config.script_name} and {config.report_name}.")
     test = _test(f"{config.script_name} is in the submission", 0.0,
-                 4 * config.points_per_vertex + config.points_on_time, False, out, config)
+                 config.max_score, False, out, config)
     return {"score": 0.0, "execution_time": round(elapsed, 3), "output": out,
             "output_format": "text", "visibility": config.visibility,
             "stdout_visibility": "hidden", "tests": [test]}
@@ -541,7 +549,7 @@ def selftest(source: str | Path) -> dict[str, Any]:
         sub.mkdir()
         shutil.copyfile(source / "reference" / "closed_loop.py", sub / config.script_name)
         data = grade_submission(sub, config)
-    top = 4 * config.points_per_vertex + config.points_on_time
+    top = config.max_score
     if data["score"] != top:
         raise InputError(f"the reference solution scored {data['score']:g} of {top:g}: the "
                          f"autograder is not working here:\n{summarize(data)}")

@@ -270,7 +270,7 @@ def _cmd_grade_script(args: argparse.Namespace, path: Path) -> int:
         raise InputError(f"--csv {args.csv}: a gradebook has one row per submission, so give "
                          "a folder of them (for a trajectory, --csv takes no file)")
     if args.robust:
-        return _cmd_grade_robust(args, path)
+        return _cmd_grade_robust(args, path, kwargs)
     result = grade_script(path, **kwargs)
     check = _closed_loop(args, path, result, kwargs)
     if args.json:
@@ -292,8 +292,7 @@ def _closed_loop(args: argparse.Namespace, path: Path, result: object,
         return None
     from turtlesim2d.closedloop import check_closed_loop
 
-    options = {k: v for k, v in kwargs.items() if k not in ("ros", "outdir")}
-    return check_closed_loop(path, nominal=result, **options)
+    return check_closed_loop(path, nominal=result, **kwargs)
 
 
 def _print_check(check: object | None) -> None:
@@ -321,8 +320,7 @@ def _cmd_grade_folder(args: argparse.Namespace, path: Path, kwargs: dict) -> int
     if args.closed_loop_folder:
         from turtlesim2d.closedloop import check_closed_loop
 
-        options = {k: v for k, v in kwargs.items() if k not in ("ros", "outdir")}
-        checks = {r.script: check_closed_loop(r.script, nominal=r, **options) for r in results}
+        checks = {r.script: check_closed_loop(r.script, nominal=r, **kwargs) for r in results}
     rows = gradebook_rows(results, path, checks=checks)
     if out is not None:
         write_gradebook(out, rows)
@@ -340,7 +338,7 @@ def _cmd_grade_folder(args: argparse.Namespace, path: Path, kwargs: dict) -> int
     return 0
 
 
-def _cmd_grade_robust(args: argparse.Namespace, path: Path) -> int:
+def _cmd_grade_robust(args: argparse.Namespace, path: Path, kwargs: dict) -> int:
     """``grade closed_loop.py --robust``: the verdict under the ensemble of Gazebo variants."""
     from turtlesim2d.robust import robust_script
 
@@ -348,11 +346,10 @@ def _cmd_grade_robust(args: argparse.Namespace, path: Path) -> int:
         raise InputError("--robust runs the variants in-process: leave out --ros")
     if args.profile != "gazebo":
         raise InputError("--robust varies the gazebo profile: use it with --profile gazebo")
-    robustness = robust_script(path, seed=args.seed, limits=_limits(args),
-                               wall_limit=args.wall, args=args.script_args or None)
+    options = {k: v for k, v in kwargs.items() if k not in ("ros", "outdir", "profile")}
+    robustness = robust_script(path, seed=args.seed, **options)
     result = robustness.nominal.run_result
-    check = _closed_loop(args, path, result, {"limits": _limits(args), "wall_limit": args.wall,
-                                             "args": args.script_args or None})
+    check = _closed_loop(args, path, result, options)
     if args.out:
         result.save(args.out)
     if args.json:
@@ -462,7 +459,6 @@ def _cmd_grade(args: argparse.Namespace) -> int:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from turtlesim2d.mission import DEFAULT_GAINS
     from turtlesim2d.sweep import DATA_SUFFIXES, FIGURE_SUFFIXES, sweep
 
     if args.script and (args.kv is not None or args.max_speed is not None):
@@ -480,17 +476,15 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
         matplotlib.use("Agg")
     progress = False if args.no_progress else None
+    # what was given; the rest are sweep()'s and sweep_script()'s own defaults
+    given = {k: v for k in ("kp", "kd", "kv", "max_speed") if (v := getattr(args, k)) is not None}
     if args.script:
-        from turtlesim2d.sweep import SCRIPT_KD, SCRIPT_KP, sweep_script
+        from turtlesim2d.sweep import sweep_script
 
-        result = sweep_script(args.script, kp=args.kp or SCRIPT_KP, kd=args.kd or SCRIPT_KD,
-                              profile=args.profile, workers=args.workers, progress=progress)
+        result = sweep_script(args.script, **given, profile=args.profile, workers=args.workers,
+                              progress=progress)
     else:
-        kv = DEFAULT_GAINS.kv if args.kv is None else args.kv
-        speed = DEFAULT_GAINS.max_speed if args.max_speed is None else args.max_speed
-        result = sweep(kp=args.kp or (0.5, 20.0, 40), kd=args.kd or (-2.0, 8.0, 40), kv=kv,
-                       max_speed=speed, profile=args.profile, workers=args.workers,
-                       progress=progress)
+        result = sweep(**given, profile=args.profile, workers=args.workers, progress=progress)
     written = [result.save(out) for out in outputs]
     summary = result.summary()
     if args.json:
@@ -623,28 +617,33 @@ def _cmd_autograder(args: argparse.Namespace) -> int:
 
 
 def _add_autograder_parser(sub: argparse._SubParsersAction) -> None:
+    from turtlesim2d.autograder import VISIBILITIES, AutograderConfig
+
+    d = AutograderConfig()  # the defaults are the course-less autograder's
     a = sub.add_parser("autograder", help="the course's Gradescope autograder: build the zip, "
                        "run it on a folder, or pre-check a submission")
     actions = a.add_subparsers(dest="action", metavar="ACTION", required=True)
     b = actions.add_parser("build", help="write autograder.zip for Gradescope")
     b.add_argument("-o", "--output", default="autograder.zip", metavar="ZIP",
                    help="the zip to write (%(default)s)")
-    b.add_argument("--profile", choices=sorted(PROFILES), default="gazebo",
+    b.add_argument("--profile", choices=sorted(PROFILES), default=d.profile,
                    help="the robot graded on (%(default)s)")
-    b.add_argument("--time-limit", type=_positive, default=240.0, metavar="S",
+    b.add_argument("--time-limit", type=_positive, default=d.time_limit, metavar="S",
                    help="simulated seconds a script may run (%(default)g)")
     b.add_argument("--no-robust", dest="robust", action="store_false",
                    help="leave out the robustness grading (12 more runs)")
     b.add_argument("--no-closed-loop", dest="closed_loop", action="store_false",
                    help="leave out the closed-loop check (2 more runs)")
-    b.add_argument("--open-loop-penalty", type=_number, default=0.0, metavar="POINTS",
+    b.add_argument("--open-loop-penalty", type=_number, default=d.open_loop_penalty,
+                   metavar="POINTS",
                    help="points off when the check finds open loop (0: only reported)")
-    b.add_argument("--points-per-vertex", type=_number, default=12.5, metavar="POINTS",
+    b.add_argument("--points-per-vertex", type=_number, default=d.points_per_vertex,
+                   metavar="POINTS",
                    help="(%(default)g)")
-    b.add_argument("--points-on-time", type=_number, default=10.0, metavar="POINTS",
+    b.add_argument("--points-on-time", type=_number, default=d.points_on_time,
+                   metavar="POINTS",
                    help="for finishing on time and exiting by itself (%(default)g)")
-    b.add_argument("--visibility", default="visible",
-                   choices=("visible", "hidden", "after_due_date", "after_published"),
+    b.add_argument("--visibility", default=d.visibility, choices=VISIBILITIES,
                    help="when students see the tests (%(default)s)")
     r = actions.add_parser("run", help="grade a folder laid out like /autograder, or your own "
                            "submission folder (what Gradescope will say)")

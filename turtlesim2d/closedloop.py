@@ -153,7 +153,8 @@ def check_closed_loop(
         Its nominal run, if it has been graded already (else it is graded here).
     **grade_options
         Passed to :func:`turtlesim2d.runtime.grade_script` for each run (``profile``,
-        ``args``, ``limits``, ``submission``...); not ``ros`` or ``faults``.
+        ``args``, ``limits``, ``submission``...); not ``ros`` or ``faults``. ``outdir``
+        goes to the nominal run only (the lied runs would write over its files).
 
     Returns
     -------
@@ -169,6 +170,7 @@ def check_closed_loop(
     t_move = _first_motion(nominal.command_log)
     if t_move is None:
         return ClosedLoopCheck("not checked", "it never drove, so there is nothing to perturb")
+    grade_options.pop("outdir", None)
     t0 = round(t_move + INJECT_AFTER, 3)
     if t0 >= nominal.mission_time:
         return ClosedLoopCheck("not checked", f"it stopped before t = {t0:g} s, when the "

@@ -249,7 +249,7 @@ def _fmt(x: float) -> str:
 def _short(g: Any) -> str:
     """Say a grade in short: ``4/4 vertices``, ``1/4 vertices, timed out``."""
     text = f"{g.vertices_reached}/{len(g.vertices)} vertices"
-    return text + (", timed out at 240 s" if g.timed_out else "")
+    return text + (f", timed out at {g.time_limit:g} s" if g.timed_out else "")
 
 
 def _placeholder(name: str, value: Any) -> str | None:
@@ -647,7 +647,7 @@ def plot_heading_error(heading_error: Callable[[float, float], float], ax: Any =
     result, problem = (None, "heading_error is not a function yet")
     if callable(heading_error):
         check = check_heading_error(heading_error)
-        if check.passed or "the robot got" in check.message:
+        if "vertices" in check.details:  # the check flew it: the cases are right
             result, problem = fly_heading_error(heading_error)
         else:
             problem = "heading_error is not right yet: see its check"
@@ -1215,7 +1215,7 @@ def check_robust_gains(
     slowest = max(times) if times else math.inf
     details = {
         "robustness": r,
-        "passed_variants": r.n_variants - len({p[0] for p in problems}),
+        "passed_variants": r.n_variants - len(problems),  # one problem a variant at most
         "n_variants": r.n_variants,
         "slowest": slowest,
         "margin": r.margin,
@@ -1247,7 +1247,7 @@ def check_robust_gains(
         else:
             advice = "even the nominal gazebo fails: start from gains that fly the square"
         head = (
-            f"{gains}: fails under {len({p[0] for p in problems})} of {r.n_variants} variants "
+            f"{gains}: fails under {len(problems)} of {r.n_variants} variants "
             f"(each must be 4/4 within {time_limit:g} s; slowest {slowest:.1f} s):"
         )
         return _done(name, False, "\n".join([head, *lines, advice]), start, **details)

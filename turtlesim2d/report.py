@@ -70,6 +70,7 @@ __all__ = [
     "run_gain_sets",
     "save_figure",
     "write_metrics_csv",
+    "write_pdf",
 ]
 
 #: Gain sets (Kp, Kd) the report compares: sluggish, the kit's default, brisk, and one on the
@@ -174,11 +175,15 @@ def path_deviation(result: MissionResult, start: tuple[float, float] = (0.0, 0.0
     float
         ``max_k dist(p_k, start -> w1 -> w2 -> ...)``.
     """
-    poly = np.vstack([np.asarray(start, dtype=float), np.asarray(result.waypoints, dtype=float)])
-    traj = result.trajectory
+    return _path_deviation(result.trajectory, result.waypoints, start)
+
+
+def _path_deviation(traj: Any, waypoints: Sequence[tuple[float, float]],
+                    start: tuple[float, float] = (0.0, 0.0)) -> float:
     pts = np.column_stack([traj.x, traj.y])
     if len(pts) == 0:
         return 0.0
+    poly = np.vstack([np.asarray(start, dtype=float), np.asarray(waypoints, dtype=float)])
     return float(np.max(_segment_distances(pts, poly)))
 
 
@@ -199,10 +204,17 @@ def heading_overshoot(result: MissionResult) -> float:
     float
         The largest overshoot (rad).
     """
-    cmd = result.commands
+    return _turn_overshoot(result.commands.heading_error, result.commands.waypoint)
+
+
+def _turn_overshoot(err: np.ndarray, waypoint: np.ndarray) -> float:
+    """Return the largest overshoot of ``err`` over the turns to each waypoint (rad).
+
+    NaN errors (no target then) are skipped.
+    """
     worst = 0.0
-    for i in np.unique(cmd.waypoint):
-        e = cmd.heading_error[cmd.waypoint == i]
+    for i in np.unique(waypoint):
+        e = err[(waypoint == i) & np.isfinite(err)]
         nonzero = e[np.abs(e) > 0.01]
         if nonzero.size == 0:
             continue
@@ -1183,9 +1195,31 @@ def export_pdf(
     nb = nbformat.read(notebook, as_version=4)
     if execute:
         execute_notebook(nb, notebook.parent.resolve(), timeout=timeout)
-    resources = {"metadata": {"path": str(notebook.parent.resolve()), "name": notebook.stem}}
-    pdf, _ = TypstPDFExporter().from_notebook_node(nb, resources=resources)
     out = Path(output) if output is not None else notebook.with_suffix(".pdf")
+    return write_pdf(nb, notebook.parent.resolve(), notebook.stem, out)
+
+
+def write_pdf(nb: Any, folder: Path, name: str, out: Path) -> Path:
+    """Export an (executed) notebook to ``out`` with :class:`TypstPDFExporter`.
+
+    Parameters
+    ----------
+    nb : nbformat.NotebookNode
+        The notebook.
+    folder : pathlib.Path
+        Where its relative paths (figures) resolve.
+    name : str
+        The document's name.
+    out : pathlib.Path
+        The PDF to write (its folder is made).
+
+    Returns
+    -------
+    pathlib.Path
+        ``out``.
+    """
+    resources = {"metadata": {"path": str(folder), "name": name}}
+    pdf, _ = TypstPDFExporter().from_notebook_node(nb, resources=resources)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_bytes(pdf)
     return out

@@ -892,17 +892,21 @@ class _ScriptTask:
     path: str
     options: tuple[tuple[str, Any], ...]
     keep_trajectory: bool
+    nominal: Any = None  # a ScriptResult of the nominal variant, graded already
 
     def __call__(self, variant: Variant) -> VariantResult:
         from turtlesim2d.runtime import grade_script
 
-        result = grade_script(
-            self.path,
-            profile="gazebo",
-            faults=variant.faults,
-            **variant.options,
-            **dict(self.options),
-        )
+        if self.nominal is not None and variant == Variant():
+            result = self.nominal
+        else:
+            result = grade_script(
+                self.path,
+                profile="gazebo",
+                faults=variant.faults,
+                **variant.options,
+                **dict(self.options),
+            )
         return VariantResult(
             variant, result.grade, result.truth if self.keep_trajectory else None, result
         )
@@ -1115,6 +1119,7 @@ def robust_script(
     variants: Sequence[Variant] | None = None,
     workers: int | None = None,
     keep_trajectories: bool = False,
+    nominal: Any = None,
     **options: Any,
 ) -> Robustness:
     """Run a student's unmodified ``closed_loop.py`` under every variant and grade each run.
@@ -1139,6 +1144,9 @@ def robust_script(
         and at most one per variant.
     keep_trajectories : bool, optional
         Keep each run's ground truth (for :func:`plot_robustness`; off by default).
+    nominal : ScriptResult, optional
+        The script's grade on the ``gazebo`` profile with these ``options``, made already:
+        it stands for the nominal variant instead of running the script once more.
     **options
         Passed to :func:`turtlesim2d.runtime.grade_script` (``time_limit``,
         ``wall_limit``).
@@ -1164,7 +1172,8 @@ def robust_script(
     seed = _whole("seed", seed)
     if variants is None:
         variants = ensemble(seed, noise_draws=noise_draws)
-    task = _ScriptTask(str(p.resolve()), tuple(sorted(options.items())), keep_trajectories)
+    task = _ScriptTask(str(p.resolve()), tuple(sorted(options.items())), keep_trajectories,
+                       nominal)
     n = len(variants)
     default = min(2, os.cpu_count() or 1)
     out = _run_ensemble(

@@ -41,7 +41,7 @@ import numpy as np
 
 from turtlesim2d.assignment import SQUARE, TIME_LIMIT, TOLERANCE
 from turtlesim2d.errors import InputError
-from turtlesim2d.report import GAIN_SETS, _figure, _segment_distances
+from turtlesim2d.report import GAIN_SETS, _figure, _fmt_m, _path_deviation, _turn_overshoot
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from matplotlib.figure import Figure
@@ -138,26 +138,6 @@ def heading_to_vertices(truth: Any, grade: Any) -> tuple[np.ndarray, np.ndarray,
     bearing = np.arctan2(goal[:, 1] - np.asarray(truth.y), goal[:, 0] - np.asarray(truth.x))
     err = np.remainder(bearing - np.asarray(truth.theta) + math.pi, 2 * math.pi) - math.pi
     return t, np.where(ahead, err, np.nan), target
-
-
-def _overshoot(err: np.ndarray, target: np.ndarray) -> float:
-    """Largest swing of the heading error past zero at a turn (rad), as the kit measures it."""
-    worst = 0.0
-    for i in np.unique(target):
-        e = err[(target == i) & np.isfinite(err)]
-        nonzero = e[np.abs(e) > 0.01]
-        if nonzero.size:
-            worst = max(worst, float(np.max(-math.copysign(1.0, nonzero[0]) * e)))
-    return worst
-
-
-def _deviation(traj: Any, waypoints: Sequence[tuple[float, float]]) -> float:
-    """Largest distance of a path from the ideal polyline origin -> waypoints (m)."""
-    pts = np.column_stack([traj.x, traj.y])
-    if len(pts) == 0:
-        return 0.0
-    poly = np.vstack([[0.0, 0.0], np.asarray(waypoints, dtype=float)])
-    return float(np.max(_segment_distances(pts, poly)))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -444,10 +424,6 @@ def _png(fig: Figure, dpi: int = 150) -> bytes:
 # ---------------------------------------------------------------------------------------------
 
 
-def _m(value: float) -> str:
-    return f"{value:.3f}" if math.isfinite(value) else "–"
-
-
 def _vertex(target: tuple[float, float]) -> str:
     return f"[{target[0]:g}, {target[1]:g}]"
 
@@ -604,7 +580,7 @@ class ScriptReport:
         for v in reached:
             nearest = float(np.min(np.hypot(*(pts - np.asarray(v.target)).T)))
             if nearest >= TOLERANCE:
-                hidden.append(f"{_vertex(v.target)} (the robot came within {_m(v.min_distance)}"
+                hidden.append(f"{_vertex(v.target)} (the robot came within {_fmt_m(v.min_distance)}"
                               f" m at t = {v.closest_time:.1f} s; the nearest logged point is "
                               f"{nearest:.2f} m away)")
         if not hidden:
@@ -626,7 +602,7 @@ class ScriptReport:
         for k, v in enumerate(g.vertices, start=1):
             at = "–" if v.closest_time is None else f"{v.closest_time:.1f}"
             rows.append(f"| {k} | {_vertex(v.target)} | {'yes' if v.reached else '**no**'} | "
-                        f"{_m(v.min_distance)} | {at} | {v.points:g} |")
+                        f"{_fmt_m(v.min_distance)} | {at} | {v.points:g} |")
         on_time = g.points["on_time"]
         ok = "yes" if on_time > 0 else "**no**"
         rows.append(f"| | on time ({TIME_LIMIT:g} s) and exits by itself | {ok} | | "
@@ -743,11 +719,11 @@ class ScriptReport:
                 "overshoot (°)", "deviation (m)", "score"] + (["script"] if script else [])
         lines = ["| " + " | ".join(head) + " |", "|" + "|".join(["---:"] * len(head)) + "|"]
         for r in runs:
-            errs = [_m(v.min_distance) + ("" if v.reached else " ✗") for v in r.grade.vertices]
+            errs = [_fmt_m(v.min_distance) + ("" if v.reached else " ✗") for v in r.grade.vertices]
             cells = [f"{r.kp:g}", f"{r.kd:g}", f"{r.mission_time:.1f}" + (" ✗" if r.timed_out
                                                                           else ""), *errs,
-                     f"{math.degrees(_overshoot(r.heading_error, r.target)):.1f}",
-                     f"{_deviation(r.trajectory, SQUARE):.3f}",
+                     f"{math.degrees(_turn_overshoot(r.heading_error, r.target)):.1f}",
+                     f"{_path_deviation(r.trajectory, SQUARE):.3f}",
                      f"{r.grade.score:g}/{r.grade.max_score:g}"]
             if script:
                 cells.append(r.status)
@@ -842,16 +818,16 @@ def build_report(
     if robust and profile != "gazebo":
         notes.append("the 12 Gazebo variants vary the gazebo profile, not burger")
     elif robust:
-        rb = robust_script(path, workers=workers)
+        rb = robust_script(path, workers=workers, nominal=result)
     check = check_closed_loop(path, nominal=result, profile=profile) if closed_loop else None
     study = _gain_study(path, params, pairs, profile, workers)
     swept = None
     if sweep:
         if params.reads_both:
-            from turtlesim2d.sweep import sweep_script
+            from turtlesim2d.sweep import SCRIPT_KD, SCRIPT_KP, sweep_script
 
-            swept = sweep_script(path, kp=sweep.get("kp", (1.0, 9.0, 5)),
-                                 kd=sweep.get("kd", (0.0, 2.0, 5)), profile=profile,
+            swept = sweep_script(path, kp=sweep.get("kp", SCRIPT_KP),
+                                 kd=sweep.get("kd", SCRIPT_KD), profile=profile,
                                  workers=workers, progress=False)
         else:
             notes.append("the sweep runs the script at other gains, which needs "
@@ -1027,7 +1003,7 @@ def render_report(
     """
     import nbformat
 
-    from turtlesim2d.report import TypstPDFExporter, execute_notebook
+    from turtlesim2d.report import execute_notebook, write_pdf
 
     path = Path(script)
     if not path.is_file() or path.suffix != ".py":
@@ -1057,12 +1033,7 @@ def render_report(
         raise InputError(str(exc).replace("the notebook", "the report notebook")) from None
     if ipynb is not None:
         nbformat.write(nb, Path(ipynb))
-    resources = {"metadata": {"path": str(folder), "name": "ros4_report"}}
-    pdf, _ = TypstPDFExporter().from_notebook_node(nb, resources=resources)
-    out = Path(output)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_bytes(pdf)
-    return out
+    return write_pdf(nb, folder, "ros4_report", Path(output))
 
 
 def pdf_pages(path: str | Path) -> int:

@@ -125,12 +125,6 @@ class Reader:
         self.fd = fd
         self.buf = bytearray()
 
-    def pending(self) -> bool:
-        """Return True if a whole frame is already buffered."""
-        if len(self.buf) < 4:
-            return False
-        return len(self.buf) >= 4 + _LEN.unpack_from(self.buf)[0]
-
     def fill(self) -> bool:
         """Read once from the descriptor; return False at the end of the stream."""
         data = os.read(self.fd, 65536)

@@ -441,8 +441,6 @@ def _trajectory(truth: dict[str, np.ndarray], mask: np.ndarray) -> Trajectory:
 def _script_log(text: str | None) -> Trajectory | None:
     if text is None or not text.strip():
         return None
-    import tempfile
-
     with tempfile.TemporaryDirectory() as tmp:
         p = Path(tmp) / "trajectory.csv"
         p.write_text(text)

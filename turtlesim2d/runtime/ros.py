@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from turtlesim2d.errors import InputError
-from turtlesim2d.runtime.common import diagnose, parse_exception_line, traceback_tail
+from turtlesim2d.runtime.common import parse_exception_line, traceback_tail
 from turtlesim2d.runtime.runs import (
     KIT_ROOT,
     OutputCapture,
@@ -151,7 +151,7 @@ def _wait_master(uri: str, proc: subprocess.Popen, timeout: float = 15.0) -> Non
     raise RuntimeError(f"rosmaster did not answer on {uri} within {timeout:g} s")
 
 
-def _exception_from_stderr(stderr: str, source: str | None) -> dict[str, Any] | None:
+def _exception_from_stderr(stderr: str) -> dict[str, Any] | None:
     tail = traceback_tail(stderr)
     parsed = parse_exception_line(tail)
     if parsed is None:
@@ -160,8 +160,7 @@ def _exception_from_stderr(stderr: str, source: str | None) -> dict[str, Any] | 
     return {
         "type": name.rsplit(".", 1)[-1],
         "message": message,
-        "tail": tail,
-        "diagnosis": diagnose(name, message, source, ros=True),
+        "tail": tail,  # the grader adds the diagnosis, as for an in-process run
         "traceback": "Traceback (most recent call last):" in stderr,
     }
 
@@ -351,7 +350,7 @@ class _RosRun:
                     mode="ros", exit_code=rc)
         if info.get("killed") and not info["stopped"]:
             info["stopped"] = f"grace: {info['killed']}"
-        _script_facts(info, stderr, self.script, rc)
+        _script_facts(info, stderr, rc)
         pids = {name: p.pid for name, p in self.procs}
         if self.keeper is not None and self.keeper.pid:
             pids["script"] = self.keeper.pid
@@ -371,14 +370,10 @@ class _RosRun:
         )
 
 
-def _script_facts(info: dict[str, Any], stderr: str, script: Path, rc: int | None) -> None:
+def _script_facts(info: dict[str, Any], stderr: str, rc: int | None) -> None:
     """Add what the script's stderr says: its exception, its callback errors."""
-    try:
-        source = script.read_text(errors="replace")
-    except OSError:
-        source = None
     if rc not in (0, None):
-        exc = _exception_from_stderr(stderr, source)
+        exc = _exception_from_stderr(stderr)
         if exc is not None:
             info["exception"] = exc
             info["status"] = "syntax_error" if (

@@ -498,8 +498,7 @@ class Keeper:
 
 
 def _policy(box: Box) -> dict[str, Any]:
-    policy = asdict(box)
-    policy["limits"] = asdict(box.limits)
+    policy = asdict(box)  # the limits too: asdict recurses into them
     policy["caps"] = capabilities()
     return policy
 
@@ -738,7 +737,6 @@ def _exec(box: dict[str, Any]) -> None:
 
 def _run_python_main(box: dict[str, Any]) -> None:
     """Run the box's Python file in this interpreter (never returns), as a new one would."""
-    import atexit
     import random
     import runpy
 

@@ -45,14 +45,11 @@ class Simulation:
 
     Attributes
     ----------
-    commands, resets : int
-        /cmd_vel and /reset messages the robot took.
-    last_command : tuple of float
-        The last command taken (v, omega).
+    resets : int
+        /reset messages the robot took.
     command_log : list of (int, float, float)
-        Every command taken: (ns, v, omega).
-    first_command_ns : int or None
-        When the first one came.
+        Every command taken: (ns, v, omega); ``commands``, ``last_command`` and
+        ``first_command_ns`` are read from it.
     bad_commands : list
         Non-finite commands, ignored: (t s, v, omega), the first five.
     limit_hit : bool
@@ -77,10 +74,7 @@ class Simulation:
         self.offset_ns = int(offset_ns)
         self.limit_ns = None if time_limit is None else round(float(time_limit) * NS)
         self.grace_ns = round(float(grace) * NS)
-        self.commands = 0
         self.resets = 0
-        self.last_command = (0.0, 0.0)
-        self.first_command_ns: int | None = None
         self.bad_commands: list[tuple[float, float, float]] = []
         self.limit_hit = False
         self.killed: str | None = None
@@ -88,13 +82,28 @@ class Simulation:
         self.account: dict[str, Any] = {}
         self.command_log: list[tuple[int, float, float]] = []
         self.requests = 0
-        self._batch: list[tuple[Any, ...]] | None = None
+        self._batch: tuple[Any, ...] | None = None  # the state where a run ahead began
         self._batch_target = (0, 0)
         self._batch_size = 0
         self.deadline = math.inf
         self.timed_out_wall = False
         self._limit_armed = False
         self._serving = False
+
+    @property
+    def commands(self) -> int:
+        """/cmd_vel messages the robot took."""
+        return len(self.command_log)
+
+    @property
+    def last_command(self) -> tuple[float, float]:
+        """The last command taken (v, omega), (0, 0) before the first."""
+        return self.command_log[-1][1:] if self.command_log else (0.0, 0.0)
+
+    @property
+    def first_command_ns(self) -> int | None:
+        """When the first command came (ns), or None."""
+        return self.command_log[0][0] if self.command_log else None
 
     @property
     def now_ns(self) -> int:
@@ -162,7 +171,7 @@ class Simulation:
         """Run to ``target``; or, ``ahead`` > 0, through at most that many updates toward it."""
         if self.killed is not None:
             raise channel.ChannelError("a request after the run was ended")
-        self._batch = [self._snapshot()] if ahead else None
+        self._batch = self._snapshot() if ahead else None
         flags = 0
         target = max(int(target), self.now_ns)  # the clock never moves backwards
         if self.limit_ns is not None:
@@ -198,8 +207,8 @@ class Simulation:
                            "after the shutdown at the limit")
 
     def _snapshot(self) -> tuple[Any, ...]:
-        return (self.robot.snapshot(), self.limit_hit, self.killed, self.commands,
-                self.resets, self.last_command, self.first_command_ns, len(self.command_log))
+        return (self.robot.snapshot(), self.limit_hit, self.killed, self.resets,
+                len(self.command_log))
 
     def _back(self, k: int) -> None:
         """Go back to the state after update ``k`` of the last b"P" (it may, once).
@@ -211,8 +220,7 @@ class Simulation:
         target, flags = self._batch_target
         if batch is None or not 0 <= k <= self._batch_size:
             raise channel.ChannelError(f"a step back to update {k} of no run ahead")
-        state, self.limit_hit, self.killed, *rest = batch[0]
-        self.commands, self.resets, self.last_command, self.first_command_ns, logged = rest
+        state, self.limit_hit, self.killed, self.resets, logged = batch
         del self.command_log[logged:]
         robot = self.robot
         robot.restore(state)
@@ -228,10 +236,6 @@ class Simulation:
             return
         self.robot.command(v, w)
         self.command_log.append((self.now_ns, v, w))
-        self.commands += 1
-        self.last_command = (v, w)
-        if self.first_command_ns is None:
-            self.first_command_ns = self.now_ns
 
     def _take_account(self, payload: bytes) -> None:
         if len(payload) > INFO_KEEP:
@@ -300,36 +304,20 @@ class Simulation:
             time.sleep(min(left, 0.05))
 
     def _serve(self, fd: int) -> str:
-        buf = bytearray()
-        length = channel.LENGTH.unpack_from
-        while True:
-            data = os.read(fd, 65536)
-            if not data:
-                if buf:
-                    raise channel.ChannelError("the stream ended inside a frame")
-                return "closed"
-            buf += data
-            pos = 0
-            while len(buf) - pos >= 4:
-                size = length(buf, pos)[0]
-                if size == 0 or size > channel.MAX_FRAME:
-                    raise channel.ChannelError(f"a frame of {size} bytes")
-                end = pos + 4 + size
-                if end > len(buf):
-                    break
-                kind = buf[pos + 4 : pos + 5]
-                if self.killed is not None and kind != b"I":
-                    return "killed"  # after the end, only the script's account is taken
-                reply = self.handle(bytes(kind), bytes(buf[pos + 5 : end]))
-                pos = end
-                if reply is not None:
-                    os.write(fd, reply)  # small; blocks only on a script that never reads
-                if self.limit_hit and not self._limit_armed:
-                    self._limit_armed = True
-                    self.deadline = min(self.deadline, time.monotonic() + WALL_AFTER_LIMIT)
-                if self.killed is not None:  # let it say where it was, briefly
-                    self.deadline = min(self.deadline, time.monotonic() + 1.0)
-            del buf[:pos]
+        reader = channel.Reader(fd)  # the one parser of the script's frames, with its checks
+        while (got := reader.next()) is not None:
+            kind, payload = got
+            if self.killed is not None and kind != b"I":
+                return "killed"  # after the end, only the script's account is taken
+            reply = self.handle(kind, payload)
+            if reply is not None:
+                os.write(fd, reply)  # small; blocks only on a script that never reads
+            if self.limit_hit and not self._limit_armed:
+                self._limit_armed = True
+                self.deadline = min(self.deadline, time.monotonic() + WALL_AFTER_LIMIT)
+            if self.killed is not None:  # let it say where it was, briefly
+                self.deadline = min(self.deadline, time.monotonic() + 1.0)
+        return "closed"
 
     def finish(self, coast_s: float = COAST_S) -> tuple[int, dict[str, Any]]:
         """End the run: the end of the graded window, then the coast; return both.

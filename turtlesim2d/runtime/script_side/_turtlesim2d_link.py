@@ -55,8 +55,6 @@ class Link:
         self.limit_ns = None if limit < 0 else limit
         self.ahead = None  # [updates left, consumed, horizon, next after it, flags]
         self.caution = 0
-        self.exchanges = 0
-        self.backs = 0
 
     def command(self, v, omega):
         """Send a /cmd_vel (it goes out with the next request), at the present time."""
@@ -73,7 +71,6 @@ class Link:
         if self.ahead is not None:
             self.out += channel.frame(b"B", channel.BACK.pack(self.ahead[1]))
             self.ahead = None
-            self.backs += 1
             self.caution = self.CAUTION
 
     def step(self, target_ns, event_ns):
@@ -105,16 +102,14 @@ class Link:
             now, nxt, flags, records = self._exchange(
                 b"P", channel.AHEAD.pack(int(event_ns), channel.AHEAD_MOST))
             self.ahead = [records, 0, now, nxt, flags]
-            self.now_ns, self.next_ns = self.now_ns, records[0][0] if records else now
             return self.step(target_ns, event_ns)
         now, nxt, flags, records = self._exchange(b"A", _ADVANCE.pack(int(target_ns)))
         self.now_ns, self.next_ns = now, nxt
         return now, nxt, flags, records
 
     def _exchange(self, kind, payload):
-        self.out += channel.LENGTH.pack(1 + len(payload)) + kind + payload
+        self.out += channel.frame(kind, payload)
         self.flush()
-        self.exchanges += 1
         got = self.reader.next()
         if got is None or got[0] != b"T":
             raise channel.ChannelError("the simulator ended the channel")
