@@ -306,6 +306,13 @@ def test_robust_gains():
     assert slow.details["slowest"] > 45
     racer = failed("robust_gains", 8.0, 2.0, 1.0, 1.0, says="the nominal gazebo flies it")
     assert "missed by" in racer.message
+    # each line names a missed vertex with that vertex's own closest approach
+    named = re.findall(r"\[([-\d.]+), ([-\d.]+)\] missed by ([\d.]+) m", racer.message)
+    assert named
+    misses = {(v.target, f"{v.min_distance:.2f}") for run_ in racer.details["robustness"].results
+              for v in run_.grade.vertices if not v.reached}
+    for x, y, d in named:
+        assert ((float(x), float(y)), d) in misses
     failed("robust_gains", 2.0, 0.5, 1.0, 0.0, says="must both be above 0")
     ok = run("robust_gains", *REFERENCE["robust_gains"])
     assert ok.passed and ok.details["slowest"] <= ex.ROBUST_TIME_LIMIT

@@ -1202,10 +1202,10 @@ def check_robust_gains(
         t = g.mission_time if g.mission_time is not None else math.inf
         if g.vertices_reached < len(g.vertices) or g.timed_out:
             missed = [v for v in g.vertices if not v.reached]
-            d = max(v.min_distance for v in missed) if missed else 0.0
             what = f"{g.vertices_reached}/{len(g.vertices)}"
-            if missed:
-                what += f", {list(missed[0].target)} missed by {d:.2f} m"
+            if missed:  # the worst miss, with its own vertex
+                worst = max(missed, key=lambda v: v.min_distance)
+                what += f", {list(worst.target)} missed by {worst.min_distance:.2f} m"
             problems.append((run.variant.describe(), what))
         elif t > time_limit:
             problems.append((run.variant.describe(), f"4/4 but {t:.1f} s"))
