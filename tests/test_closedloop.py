@@ -205,3 +205,26 @@ def test_a_folder_gradebook_carries_gradescope_metadata(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "turtlesim2d", "grade", str(folder), "--csv"],
                          capture_output=True, text=True, timeout=60, check=False)
     assert bad.returncode == 2 and "give the file" in bad.stderr
+
+
+def test_a_folder_gradebook_says_robust_or_fragile_with_robust(tmp_path):
+    folder = tmp_path / "export"
+    for name, fixture in (("a", "correct_pd"), ("b", "robust_fast_late_brake")):
+        (folder / name).mkdir(parents=True)
+        (folder / name / "closed_loop.py").write_text((SCRIPTS / f"{fixture}.py").read_text())
+    csv_path = tmp_path / "grades.csv"
+    proc = subprocess.run([sys.executable, "-m", "turtlesim2d", "grade", str(folder), "--csv",
+                           str(csv_path), "--robust"], capture_output=True, text=True,
+                          timeout=300, check=False)
+    assert proc.returncode == 0, proc.stderr
+    import csv
+
+    with csv_path.open() as fh:
+        rows = {r["submission"]: r for r in csv.DictReader(fh)}
+    assert rows["a"]["robust"] == "robust" and rows["b"]["robust"] == "fragile"
+    assert rows["a"]["score"] == rows["b"]["score"] == "60.0"  # fragile, not failed
+    assert "robustness: fragile: 4/4 under 10 of 12" in proc.stdout
+    bad = subprocess.run([sys.executable, "-m", "turtlesim2d", "grade", str(folder), "--robust",
+                          "--profile", "burger"], capture_output=True, text=True, timeout=60,
+                         check=False)
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1

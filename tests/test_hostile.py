@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from turtlesim2d.runtime import grade_folder, grade_script
+from turtlesim2d.runtime import grade_folder, grade_script, regrade_folder
 from turtlesim2d.runtime import sandbox as sb
 from turtlesim2d.runtime.ros import ros_problem
 
@@ -154,6 +154,12 @@ def test_in_folder_mode_no_script_reads_a_neighbour(unchanged):
     for name in ("alice", "carol.py"):
         out = results[name].output
         assert "NEIGHBOURS READ: 0" in out and "SECRET" not in out, out
+    # the folder's further runs (its closed-loop check, its robustness variants) are confined
+    # the same way: carol.py lies loose beside dave.py, so its reruns go from a private copy
+    again = regrade_folder(list(results.values()), folder,
+                           lambda script, nominal, **kw: grade_script(script, **kw).output)
+    for r in (results["alice"], results["carol.py"]):
+        assert "NEIGHBOURS READ: 0" in again[r.script] and "SECRET" not in again[r.script]
     no_box_left()
 
 

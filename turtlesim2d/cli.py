@@ -307,10 +307,11 @@ def _print_check(check: object | None) -> None:
 def _cmd_grade_folder(args: argparse.Namespace, path: Path, kwargs: dict) -> int:
     """``grade FOLDER``: every script at once; a table, JSON, or a gradebook CSV."""
     from turtlesim2d.gradebook import gradebook_rows, write_gradebook
-    from turtlesim2d.runtime import folder_table, grade_folder
+    from turtlesim2d.runtime import folder_table, grade_folder, regrade_folder
 
-    if args.robust:
-        raise InputError("--robust grades one script at a time: give its closed_loop.py")
+    if args.robust and (args.ros or args.profile != "gazebo"):
+        raise InputError("--robust runs the gazebo variants in-process: leave out --ros and "
+                         "--profile burger")
     if args.csv is True:
         raise InputError("--csv with a folder writes its gradebook: give the file, e.g. "
                          "--csv grades.csv")
@@ -320,8 +321,14 @@ def _cmd_grade_folder(args: argparse.Namespace, path: Path, kwargs: dict) -> int
     if args.closed_loop_folder:
         from turtlesim2d.closedloop import check_closed_loop
 
-        checks = {r.script: check_closed_loop(r.script, nominal=r, **kwargs) for r in results}
-    rows = gradebook_rows(results, path, checks=checks)
+        checks = regrade_folder(results, path, check_closed_loop, **kwargs)
+    robust = {}
+    if args.robust:
+        from turtlesim2d.robust import robust_script
+
+        options = {k: v for k, v in kwargs.items() if k not in ("ros", "outdir", "profile")}
+        robust = regrade_folder(results, path, robust_script, seed=args.seed, **options)
+    rows = gradebook_rows(results, path, checks=checks, robust=robust)
     if out is not None:
         write_gradebook(out, rows)
     if args.json:
@@ -331,6 +338,8 @@ def _cmd_grade_folder(args: argparse.Namespace, path: Path, kwargs: dict) -> int
     for r in results:
         print(r.report())
         _print_check(checks.get(r.script))
+        if r.script in robust:
+            print(f"robustness: {robust[r.script].summary}")
         print()
     print(folder_table(results, path))
     if out is not None:

@@ -26,6 +26,7 @@ from turtlesim2d.runtime.grader import (
     folder_table,
     grade_folder,
     grade_script,
+    regrade_folder,
 )
 
 __all__ = [
@@ -35,4 +36,5 @@ __all__ = [
     "folder_table",
     "grade_folder",
     "grade_script",
+    "regrade_folder",
 ]

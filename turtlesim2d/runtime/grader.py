@@ -943,6 +943,41 @@ def grade_folder(
         return list(pool.map(one, scripts))
 
 
+def regrade_folder(
+    results: list[ScriptResult], folder: str | Path, run: Any, **options: Any
+) -> dict[Path, Any]:
+    """Run more grades of each script of a folder, each confined as :func:`grade_folder` was.
+
+    ``run(script, nominal=result, submission=..., **options)`` is called once per result, with
+    the script where it may read only its own submission (a private copy for a script lying
+    loose beside others), as its grade ran: the closed-loop check and the robustness variants
+    of a folder go through here, so that no run of them can read a neighbour.
+
+    Parameters
+    ----------
+    results : list of ScriptResult
+        From :func:`grade_folder` on ``folder``.
+    folder : str or pathlib.Path
+        The graded folder.
+    run : callable
+        :func:`turtlesim2d.closedloop.check_closed_loop`,
+        :func:`turtlesim2d.robust.robust_script` or the like.
+    **options
+        Passed to ``run``.
+
+    Returns
+    -------
+    dict
+        Each script's path (as in ``results``) -> what ``run`` returned.
+    """
+    root = Path(folder).resolve()
+    out = {}
+    for r in results:
+        with _own_submission(root, r.script) as (script, submission):
+            out[r.script] = run(script, nominal=r, submission=submission, **options)
+    return out
+
+
 @contextmanager
 def _own_submission(root: Path, script: Path) -> Iterator[tuple[Path, Path]]:
     """Yield ``(script, the folder it may read)``: its own submission, never a neighbour's.
