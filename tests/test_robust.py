@@ -420,7 +420,7 @@ def test_cli_grade_script_robust_json(capsys):
     "argv",
     [
         ["grade", str(SCRIPTS.parent / "data" / "seed_sparse.csv"), "--robust"],
-        ["grade", str(SCRIPTS), "--robust"],
+        ["grade", str(SCRIPTS), "--robust", "--ros"],  # a folder --robust runs in-process
         ["grade", str(SCRIPTS / "robust_slow_margin.py"), "--robust", "--ros"],
         ["grade", str(SCRIPTS / "robust_slow_margin.py"), "--robust", "--profile", "burger"],
         ["mission", "--robust", "--profile", "burger"],
